@@ -1,0 +1,272 @@
+//! `locodyn`: the command-line front end. A thin layer over the library: it reads files,
+//! renders diagnostics, shows progress and writes the outputs.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use locodyn::scenario::{self, Origin, Override, Scenario, ScenarioError, ScenarioSource};
+use locodyn::sim::{self, RunResult, StopReason};
+use miette::{LabeledSpan, MietteDiagnostic, NamedSource, Report};
+
+#[derive(Parser)]
+#[command(
+    name = "locodyn",
+    version,
+    about = "Simulation of locomotive traction performance"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args, Clone)]
+struct Overrides {
+    /// Override a scenario value: `path.to.key=value`, e.g. `vehicles.loco.mass=90t`,
+    /// `track.gradients[1].value=6permille`, `parameters.k_beta=5 MN m/rad` (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario (the embedded default scenario without SCENARIO).
+    Run {
+        scenario: Option<PathBuf>,
+        /// Output directory (default: out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        overrides: Overrides,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a scenario without running it.
+    Check {
+        scenario: PathBuf,
+        #[command(flatten)]
+        overrides: Overrides,
+    },
+    /// Print the JSON Schema of the scenario format.
+    Schema,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            overrides,
+            quiet,
+        } => cmd_run(scenario.as_deref(), out, &overrides.set, quiet),
+        Command::Check {
+            scenario,
+            overrides,
+        } => cmd_check(&scenario, &overrides.set),
+        Command::Schema => {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&scenario::json_schema()).expect("schema is JSON")
+            );
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+/// Reads, overrides and validates a scenario, printing every error.
+fn load(path: Option<&Path>, set: &[String]) -> Result<(Scenario, ScenarioSource), ExitCode> {
+    let (name, text) = match path {
+        Some(p) => match fs::read_to_string(p) {
+            Ok(t) => (p.display().to_string(), t),
+            Err(e) => {
+                eprintln!("error: cannot read {}: {e}", p.display());
+                return Err(ExitCode::from(1));
+            }
+        },
+        None => (
+            "<default scenario>".to_string(),
+            locodyn::DEFAULT_SCENARIO.to_string(),
+        ),
+    };
+    let mut overrides = Vec::new();
+    for s in set {
+        match Override::parse(s) {
+            Ok(o) => overrides.push(o),
+            Err(e) => {
+                eprintln!("error: --set {e}");
+                return Err(ExitCode::from(1));
+            }
+        }
+    }
+    scenario::load(&name, &text, overrides).map_err(|errors| {
+        for e in &errors {
+            report(e, &name, &text);
+        }
+        eprintln!(
+            "{} error{} in {name}",
+            errors.len(),
+            if errors.len() == 1 { "" } else { "s" }
+        );
+        ExitCode::from(1)
+    })
+}
+
+/// Prints one scenario error with the offending source line.
+fn report(e: &ScenarioError, name: &str, text: &str) {
+    let mut d = MietteDiagnostic::new(format!("{}: {}", e.origin, e.message));
+    if let Some(h) = &e.help {
+        d = d.with_help(h.clone());
+    }
+    match &e.origin {
+        Origin::File { span, .. } => {
+            let span = if span.is_empty() && !text.is_empty() {
+                span.start.min(text.len() - 1)..span.start.min(text.len() - 1) + 1
+            } else {
+                span.clone()
+            };
+            d = d.with_label(LabeledSpan::at(span, "here"));
+            let report = Report::new(d).with_source_code(NamedSource::new(name, text.to_string()));
+            eprintln!("{report:?}");
+        }
+        Origin::CommandLine { .. } => eprintln!("{:?}", Report::new(d)),
+    }
+}
+
+fn cmd_check(path: &Path, set: &[String]) -> ExitCode {
+    match load(Some(path), set) {
+        Ok((sc, _)) => {
+            let mass: f64 = sc.train.vehicles.iter().map(|v| v.mass_kg).sum();
+            println!(
+                "{}: ok ({} vehicles, {:.1} t, stop at {} s)",
+                path.display(),
+                sc.train.vehicles.len(),
+                mass / 1000.0,
+                sc.stop.time_s
+            );
+            ExitCode::SUCCESS
+        }
+        Err(code) => code,
+    }
+}
+
+fn cmd_run(path: Option<&Path>, out: Option<PathBuf>, set: &[String], quiet: bool) -> ExitCode {
+    let (sc, source) = match load(path, set) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
+    if let Err(e) = fs::create_dir_all(&out) {
+        eprintln!("error: cannot create {}: {e}", out.display());
+        return ExitCode::from(1);
+    }
+    // The resolved scenario goes next to the results before the run, so that it is there even
+    // if the run fails.
+    if let Err(e) = fs::write(out.join("scenario.toml"), &source.resolved) {
+        eprintln!(
+            "error: cannot write {}: {e}",
+            out.join("scenario.toml").display()
+        );
+        return ExitCode::from(1);
+    }
+
+    let started = Instant::now();
+    let mut bar: Option<ProgressBar> = None;
+    let t_end = sc.stop.time_s;
+    let mut progress = |t: f64| {
+        if quiet || started.elapsed() < Duration::from_secs(1) {
+            return;
+        }
+        let b = bar.get_or_insert_with(|| {
+            let b = ProgressBar::new(1000);
+            b.set_style(
+                ProgressStyle::with_template("{spinner} [{bar:40}] {msg} ({elapsed}, eta {eta})")
+                    .expect("valid template")
+                    .progress_chars("=> "),
+            );
+            b
+        });
+        b.set_position((t / t_end * 1000.0) as u64);
+        b.set_message(format!("t = {t:.1} s of {t_end} s"));
+    };
+    let result = sim::run(&sc, &mut progress);
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let result = match result {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let summary = locodyn::summary::summary(&sc, &result);
+    let written = write_outputs(&out, &summary, &result);
+    print_summary(&sc, &result, &out);
+    if let Err(e) = written {
+        eprintln!("error: cannot write the results: {e}");
+        return ExitCode::from(1);
+    }
+    match &result.stop {
+        StopReason::Failure(f) => {
+            eprintln!(
+                "error: the run failed {f}; the {} samples recorded up to then are in {}",
+                result.series.len(),
+                out.display()
+            );
+            ExitCode::from(2)
+        }
+        _ => ExitCode::SUCCESS,
+    }
+}
+
+fn write_outputs(out: &Path, summary: &serde_json::Value, r: &RunResult) -> std::io::Result<()> {
+    let mut f = fs::File::create(out.join("summary.json"))?;
+    f.write_all(serde_json::to_string_pretty(summary)?.as_bytes())?;
+    f.write_all(b"\n")?;
+    let mut w = csv::Writer::from_path(out.join("timeseries.csv"))?;
+    w.write_record(&r.series.names)?;
+    let mut row: Vec<String> = vec![String::new(); r.series.names.len()];
+    for i in 0..r.series.len() {
+        for (cell, col) in row.iter_mut().zip(&r.series.columns) {
+            *cell = format!("{}", col[i]);
+        }
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn print_summary(sc: &Scenario, r: &RunResult, out: &Path) {
+    let distance = r.final_state[sim::system::X] - r.initial_state[sim::system::X];
+    println!("locodyn {} — scenario `{}`", locodyn::VERSION, sc.name);
+    println!(
+        "  stopped by {:<8} t = {:.2} s, v = {:.2} km/h, distance = {:.1} m",
+        r.stop.name(),
+        r.final_time_s,
+        r.final_state[sim::system::V] * 3.6,
+        distance
+    );
+    println!(
+        "  energy: traction {:.3} MJ, resistance {:.3} MJ, curves {:.3} MJ, gravity {:.3} MJ; balance error {:.2e}",
+        r.ledger.traction_work_j / 1e6,
+        r.ledger.resistance_dissipation_j / 1e6,
+        r.ledger.curve_resistance_dissipation_j / 1e6,
+        r.ledger.gravity_work_j / 1e6,
+        r.ledger.balance_rel_error
+    );
+    println!(
+        "  solver {}: {} steps, {} rhs evaluations, {:.3} s wall, {:.0}x real time",
+        sc.solver.method.name(),
+        r.stats.steps,
+        r.stats.rhs_evaluations,
+        r.wall_time_s,
+        r.final_time_s / r.wall_time_s.max(1e-12)
+    );
+    println!("  results in {}", out.display());
+}

@@ -1,0 +1,22 @@
+//! locodyn: simulation of locomotive traction performance.
+//!
+//! The library holds the physics and the simulation kernel; it knows nothing of files or
+//! terminals. A scenario is parsed once ([`scenario::load`]) into plain typed structures in SI
+//! units; [`sim::run`] assembles the models into one ODE system and integrates it;
+//! [`summary::Summary`] collects the figures a run reports.
+
+pub mod real;
+pub mod resistance;
+pub mod scenario;
+pub mod sim;
+pub mod summary;
+pub mod text;
+pub mod track;
+pub mod train;
+pub mod units;
+
+/// The embedded default scenario of `locodyn run`.
+pub const DEFAULT_SCENARIO: &str = include_str!("../../../scenarios/default.toml");
+
+/// The version of this build.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -1,0 +1,189 @@
+//! The scalar type of the right-hand side.
+//!
+//! Every model writes its equations once, generic over [`Real`], and is evaluated either with
+//! `f64` (integration) or with the forward-mode dual number [`num_dual::Dual64`] (exact
+//! Jacobian-vector products for the implicit solvers and the steady-state Newton solve), so no
+//! Jacobian is written by hand and none can disagree with the model.
+
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+use num_dual::{Dual64, DualNum};
+
+/// A real number, or a real number carrying a directional derivative.
+pub trait Real:
+    Copy
+    + std::fmt::Debug
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+    + From<f64>
+    + 'static
+{
+    /// The value without its derivative part; use it for branching only.
+    fn re(self) -> f64;
+    fn sqrt(self) -> Self;
+    fn exp(self) -> Self;
+    fn ln(self) -> Self;
+    fn atan(self) -> Self;
+    fn tanh(self) -> Self;
+    fn abs(self) -> Self;
+    fn sin(self) -> Self;
+    fn cos(self) -> Self;
+    fn powi(self, n: i32) -> Self;
+    fn zero() -> Self {
+        Self::from(0.0)
+    }
+}
+
+impl Real for f64 {
+    #[inline]
+    fn re(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline]
+    fn exp(self) -> Self {
+        f64::exp(self)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        f64::ln(self)
+    }
+    #[inline]
+    fn atan(self) -> Self {
+        f64::atan(self)
+    }
+    #[inline]
+    fn tanh(self) -> Self {
+        f64::tanh(self)
+    }
+    #[inline]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline]
+    fn sin(self) -> Self {
+        f64::sin(self)
+    }
+    #[inline]
+    fn cos(self) -> Self {
+        f64::cos(self)
+    }
+    #[inline]
+    fn powi(self, n: i32) -> Self {
+        f64::powi(self, n)
+    }
+}
+
+impl Real for Dual64 {
+    #[inline]
+    fn re(self) -> f64 {
+        self.re
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        DualNum::sqrt(&self)
+    }
+    #[inline]
+    fn exp(self) -> Self {
+        DualNum::exp(&self)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        DualNum::ln(&self)
+    }
+    #[inline]
+    fn atan(self) -> Self {
+        DualNum::atan(&self)
+    }
+    #[inline]
+    fn tanh(self) -> Self {
+        // num-dual forms tanh from exponentials, which overflow to NaN for |x| > 354.
+        let t = self.re.tanh();
+        Dual64::new(t, self.eps * (1.0 - t * t))
+    }
+    #[inline]
+    fn abs(self) -> Self {
+        num_traits_abs(self)
+    }
+    #[inline]
+    fn sin(self) -> Self {
+        DualNum::sin(&self)
+    }
+    #[inline]
+    fn cos(self) -> Self {
+        DualNum::cos(&self)
+    }
+    #[inline]
+    fn powi(self, n: i32) -> Self {
+        DualNum::powi(&self, n)
+    }
+}
+
+#[inline]
+fn num_traits_abs(x: Dual64) -> Dual64 {
+    if x.re < 0.0 {
+        -x
+    } else {
+        x
+    }
+}
+
+/// The larger of two values (the derivative of the one chosen).
+#[inline]
+pub fn max<S: Real>(a: S, b: S) -> S {
+    if a.re() >= b.re() {
+        a
+    } else {
+        b
+    }
+}
+
+/// The smaller of two values (the derivative of the one chosen).
+#[inline]
+pub fn min<S: Real>(a: S, b: S) -> S {
+    if a.re() <= b.re() {
+        a
+    } else {
+        b
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn f<S: Real>(x: S) -> S {
+        (x * x).tanh() + x.exp() * 2.0 - (x + 1.0).ln() + x.atan() / x.sqrt()
+    }
+
+    #[test]
+    fn dual_tanh_is_finite_for_large_arguments() {
+        let t = Real::tanh(Dual64::new(800.0, 1.0));
+        assert_eq!(t.re, 1.0);
+        assert_eq!(t.eps, 0.0);
+        let t = Real::tanh(Dual64::new(-1e6, 1.0));
+        assert_eq!((t.re, t.eps), (-1.0, 0.0));
+    }
+
+    #[test]
+    fn dual_derivative_matches_central_difference() {
+        let x0 = 0.7;
+        let d = f(Dual64::new(x0, 1.0));
+        let h = 1e-6;
+        let fd = (f(x0 + h) - f(x0 - h)) / (2.0 * h);
+        assert!((d.re - f(x0)).abs() < 1e-15);
+        assert!((d.eps - fd).abs() < 1e-8, "{} vs {}", d.eps, fd);
+    }
+}

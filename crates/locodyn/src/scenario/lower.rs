@@ -1,0 +1,944 @@
+//! From the file's serde types to the validated SI scenario, collecting every error with its
+//! location, expected unit and, where it helps, a suggestion.
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+
+use super::model::*;
+use super::raw::*;
+use super::source::{Origin, ScenarioSource};
+use super::ScenarioError;
+use crate::resistance::{Resistance, StartingResistance};
+use crate::text::nearest;
+use crate::track::{Curve, CurveDirection, CurveResistanceLaw, GradientSection, Track};
+use crate::train::{TractionCharacteristic, Vehicle};
+use crate::units::{parse_quantity, Dim, Expect};
+
+/// Throttle per speed error [s/m].
+const GAIN_P: Expect = Expect {
+    dim: Dim::new(-1, 0, 1, 0, 0),
+    si_unit: "s/m (throttle per m/s of speed error)",
+    what: "proportional gain",
+};
+/// Throttle per integrated speed error [1/m].
+const GAIN_I: Expect = Expect {
+    dim: Dim::new(-1, 0, 0, 0, 0),
+    si_unit: "1/m (throttle per m of integrated speed error)",
+    what: "integral gain",
+};
+
+pub(super) struct Lower<'a> {
+    src: &'a ScenarioSource,
+    params: &'a BTreeMap<String, Q>,
+    pub errors: Vec<ScenarioError>,
+}
+
+impl<'a> Lower<'a> {
+    pub fn new(src: &'a ScenarioSource, params: &'a BTreeMap<String, Q>) -> Self {
+        Lower {
+            src,
+            params,
+            errors: Vec::new(),
+        }
+    }
+
+    pub fn origin(&self, span: Range<usize>) -> Origin {
+        self.src.locate(span)
+    }
+
+    fn err(&mut self, span: Range<usize>, message: impl Into<String>, help: Option<String>) {
+        let origin = self.origin(span);
+        self.errors.push(ScenarioError {
+            origin,
+            message: message.into(),
+            help,
+        });
+    }
+
+    /// The SI value of a quantity, checked against what the field expects.
+    fn q(&mut self, q: &Q, expect: Expect, field: &str) -> Option<f64> {
+        let span = q.0.span();
+        match q.0.get() {
+            RawNumber::Number(x) => {
+                if x.is_finite() {
+                    Some(*x)
+                } else {
+                    self.err(span, format!("`{field}` is not a finite number"), None);
+                    None
+                }
+            }
+            RawNumber::Text(text) => {
+                let t = text.trim();
+                if let Some(name) = t.strip_prefix('$') {
+                    return self.parameter(name, span, expect, field);
+                }
+                match parse_quantity(t).and_then(|qq| expect.check(qq)) {
+                    Ok(v) => Some(v),
+                    Err(e) => {
+                        self.err(
+                            span,
+                            format!("`{field}`: {e}"),
+                            Some(format!(
+                                "write a {} in {}, e.g. \"{}\", or a bare number in SI",
+                                expect.what,
+                                expect.si_unit,
+                                example(expect)
+                            )),
+                        );
+                        None
+                    }
+                }
+            }
+        }
+    }
+
+    fn parameter(
+        &mut self,
+        name: &str,
+        use_span: Range<usize>,
+        expect: Expect,
+        field: &str,
+    ) -> Option<f64> {
+        let Some(def) = self.params.get(name) else {
+            let help = nearest(name, self.params.keys().map(|k| k.as_str()), 2)
+                .map(|s| format!("did you mean `${s}`?"))
+                .or_else(|| Some("define it under [parameters]".into()));
+            self.err(
+                use_span,
+                format!("`{field}`: unknown parameter `${name}`"),
+                help,
+            );
+            return None;
+        };
+        if let RawNumber::Text(t) = def.0.get() {
+            if t.trim().starts_with('$') {
+                self.err(
+                    def.0.span(),
+                    format!("parameter `{name}` refers to another parameter; give it a value"),
+                    None,
+                );
+                return None;
+            }
+        }
+        let used_at = self.origin(use_span);
+        let before = self.errors.len();
+        let v = self.q(def, expect, &format!("parameters.{name}"));
+        if self.errors.len() > before {
+            if let Some(e) = self.errors.last_mut() {
+                e.message = format!("{} (parameter used as `{field}` at {used_at})", e.message);
+            }
+        }
+        v
+    }
+
+    fn opt(&mut self, q: &Option<Q>, expect: Expect, field: &str, default: f64) -> Option<f64> {
+        match q {
+            Some(q) => self.q(q, expect, field),
+            None => Some(default),
+        }
+    }
+
+    /// A quantity that must be > 0 (or ≥ 0 with `allow_zero`).
+    fn positive(&mut self, q: &Q, expect: Expect, field: &str, allow_zero: bool) -> Option<f64> {
+        let v = self.q(q, expect, field)?;
+        if v > 0.0 || (allow_zero && v == 0.0) {
+            Some(v)
+        } else {
+            let bound = if allow_zero { "≥ 0" } else { "> 0" };
+            self.err(
+                q.0.span(),
+                format!("`{field}` must be {bound}, found {v} {}", expect.si_unit),
+                None,
+            );
+            None
+        }
+    }
+
+    fn opt_positive(
+        &mut self,
+        q: &Option<Q>,
+        expect: Expect,
+        field: &str,
+        default: f64,
+        allow_zero: bool,
+    ) -> Option<f64> {
+        match q {
+            Some(q) => self.positive(q, expect, field, allow_zero),
+            None => Some(default),
+        }
+    }
+
+    fn choice<T: Copy>(
+        &mut self,
+        s: &SStr,
+        field: &str,
+        options: &[(&'static str, T)],
+    ) -> Option<T> {
+        let text = s.get().trim();
+        if let Some((_, v)) = options.iter().find(|(n, _)| *n == text) {
+            return Some(*v);
+        }
+        let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
+        let help = nearest(text, names.iter().copied(), 2)
+            .map(|n| format!("did you mean \"{n}\"?"))
+            .unwrap_or_else(|| format!("one of: {}", names.join(", ")));
+        self.err(
+            s.span(),
+            format!("`{field}`: unknown value \"{text}\""),
+            Some(help),
+        );
+        None
+    }
+
+    /// Reports keys given that the chosen model does not use.
+    fn unused(
+        &mut self,
+        given: &[(&str, &Option<Q>)],
+        allowed: &[&str],
+        model: &str,
+        at: Range<usize>,
+    ) {
+        for (key, q) in given {
+            if let Some(q) = q {
+                if !allowed.contains(key) {
+                    self.err(
+                        q.0.span(),
+                        format!("`{key}` is not used by the {model} resistance model"),
+                        Some(format!("the {model} model takes: {}", allowed.join(", "))),
+                    );
+                }
+            }
+        }
+        let _ = at;
+    }
+
+    fn required(
+        &mut self,
+        q: &Option<Q>,
+        expect: Expect,
+        field: &str,
+        at: Range<usize>,
+    ) -> Option<f64> {
+        match q {
+            Some(q) => self.q(q, expect, field),
+            None => {
+                self.err(
+                    at,
+                    format!("missing `{field}` ({} in {})", expect.what, expect.si_unit),
+                    None,
+                );
+                None
+            }
+        }
+    }
+}
+
+fn example(e: Expect) -> &'static str {
+    match e.dim {
+        d if d == Dim::FORCE => "300 kN",
+        d if d == Dim::MASS => "84 t",
+        d if d == Dim::LENGTH => "15 m",
+        d if d == Dim::SPEED => "60 km/h",
+        d if d == Dim::TIME => "10 s",
+        d if d == Dim::POWER => "4 MW",
+        d if d == Dim::ACCELERATION => "9.81 m/s^2",
+        d if d == Dim::FORCE_PER_SPEED => "30 N*s/m",
+        d if d == Dim::FORCE_PER_SPEED2 => "6 N*s^2/m^2",
+        d if d == Dim::TORSIONAL_STIFFNESS => "5 MN*m/rad",
+        d if d == Dim::NONE => "6 permille",
+        _ => "1",
+    }
+}
+
+fn lower_resistance(
+    l: &mut Lower,
+    r: &RawResistance,
+    mass: f64,
+    field: &str,
+) -> Option<Resistance> {
+    let models = [
+        ("davis", 0),
+        ("strahl", 1),
+        ("sauthoff", 2),
+        ("traction_unit", 3),
+        ("specific_kmh", 4),
+        ("none", 5),
+    ];
+    let model = l.choice(&r.model, &format!("{field}.model"), &models)?;
+    let at = r.model.span();
+    let given: [(&str, &Option<Q>); 10] = [
+        ("a", &r.a),
+        ("b", &r.b),
+        ("c", &r.c),
+        ("f0", &r.f0),
+        ("f1", &r.f1),
+        ("f2", &r.f2),
+        ("f_driving0", &r.f_driving0),
+        ("f_carrying0", &r.f_carrying0),
+        ("driving_mass", &r.driving_mass),
+        ("dv", &r.dv),
+    ];
+    let name = r.model.get().trim().to_string();
+    let f = |k: &str| format!("{field}.{k}");
+    let ratio = Expect::GRADIENT;
+    let dv_default = 15.0 / 3.6;
+    Some(match model {
+        0 => {
+            l.unused(&given, &["a", "b", "c"], &name, at.clone());
+            Resistance::Davis {
+                a_n: l.required(&r.a, Expect::FORCE, &f("a"), at.clone())?,
+                b_nspm: l.opt(&r.b, Expect::FORCE_PER_SPEED, &f("b"), 0.0)?,
+                c_ns2pm2: l.opt(&r.c, Expect::FORCE_PER_SPEED2, &f("c"), 0.0)?,
+            }
+        }
+        1 => {
+            l.unused(&given, &["f0", "f2", "dv"], &name, at.clone());
+            Resistance::Strahl {
+                mass_kg: mass,
+                f0: l.required(&r.f0, ratio, &f("f0"), at.clone())?,
+                f2: l.required(&r.f2, ratio, &f("f2"), at.clone())?,
+                dv_mps: l.opt(&r.dv, Expect::SPEED, &f("dv"), 0.0)?,
+            }
+        }
+        2 => {
+            l.unused(&given, &["f0", "f1", "f2", "dv"], &name, at.clone());
+            Resistance::Sauthoff {
+                mass_kg: mass,
+                f0: l.required(&r.f0, ratio, &f("f0"), at.clone())?,
+                f1: l.opt(&r.f1, ratio, &f("f1"), 0.0)?,
+                f2: l.required(&r.f2, ratio, &f("f2"), at.clone())?,
+                dv_mps: l.opt(&r.dv, Expect::SPEED, &f("dv"), dv_default)?,
+            }
+        }
+        3 => {
+            l.unused(
+                &given,
+                &["f_driving0", "f_carrying0", "f2", "driving_mass", "dv"],
+                &name,
+                at.clone(),
+            );
+            let driving = l.opt(&r.driving_mass, Expect::MASS, &f("driving_mass"), mass)?;
+            if driving > mass || driving < 0.0 {
+                l.err(
+                    r.driving_mass.as_ref().map_or(at.clone(), |q| q.0.span()),
+                    format!(
+                        "`{}` must lie between 0 and the vehicle mass ({mass} kg)",
+                        f("driving_mass")
+                    ),
+                    None,
+                );
+                return None;
+            }
+            Resistance::TractionUnit {
+                driving_mass_kg: driving,
+                carrying_mass_kg: mass - driving,
+                f_driving0: l.required(&r.f_driving0, ratio, &f("f_driving0"), at.clone())?,
+                f_carrying0: l.opt(&r.f_carrying0, ratio, &f("f_carrying0"), 0.0)?,
+                f2: l.required(&r.f2, ratio, &f("f2"), at.clone())?,
+                dv_mps: l.opt(&r.dv, Expect::SPEED, &f("dv"), dv_default)?,
+            }
+        }
+        4 => {
+            l.unused(&given, &["a", "b", "c"], &name, at.clone());
+            Resistance::SpecificKmh {
+                mass_kg: mass,
+                a: l.required(&r.a, Expect::RATIO, &f("a"), at.clone())?,
+                b: l.opt(&r.b, Expect::RATIO, &f("b"), 0.0)?,
+                c: l.opt(&r.c, Expect::RATIO, &f("c"), 0.0)?,
+            }
+        }
+        _ => {
+            l.unused(&given, &[], &name, at);
+            Resistance::None
+        }
+    })
+}
+
+fn lower_vehicle(l: &mut Lower, name: &str, v: &RawVehicle) -> Option<Vehicle> {
+    let f = |k: &str| format!("vehicles.{name}.{k}");
+    let mass = l.positive(&v.mass, Expect::MASS, &f("mass"), false);
+    let length = l.positive(&v.length, Expect::LENGTH, &f("length"), false);
+    let rotating = match (&v.rotating_mass_factor, &v.rotating_mass) {
+        (Some(_), Some(q)) => {
+            l.err(
+                q.0.span(),
+                format!(
+                    "give either `{}` or `{}`, not both",
+                    f("rotating_mass_factor"),
+                    f("rotating_mass")
+                ),
+                None,
+            );
+            None
+        }
+        (Some(q), None) => {
+            let gamma = l.q(q, Expect::RATIO, &f("rotating_mass_factor"));
+            match (gamma, mass) {
+                (Some(g), Some(m)) if g >= 1.0 => Some((g - 1.0) * m),
+                (Some(g), _) if g < 1.0 => {
+                    l.err(
+                        q.0.span(),
+                        format!(
+                            "`{}` is (m + m_rot)/m and must be ≥ 1, found {g}",
+                            f("rotating_mass_factor")
+                        ),
+                        Some("a rotating-mass share of 6 % is written 1.06".into()),
+                    );
+                    None
+                }
+                _ => None,
+            }
+        }
+        (None, Some(q)) => l.positive(q, Expect::MASS, &f("rotating_mass"), true),
+        (None, None) => Some(0.0),
+    };
+    let resistance = match (&v.resistance, mass) {
+        (Some(r), Some(m)) => lower_resistance(l, r, m, &f("resistance")),
+        (None, _) => Some(Resistance::None),
+        _ => None,
+    };
+    let starting = match &v.starting_resistance {
+        Some(s) => {
+            let w = l.positive(
+                &s.specific,
+                Expect::GRADIENT,
+                &f("starting_resistance.specific"),
+                true,
+            );
+            let fade = l.opt_positive(
+                &s.fade_speed,
+                Expect::SPEED,
+                &f("starting_resistance.fade_speed"),
+                5.0 / 3.6,
+                false,
+            );
+            Some(Some(StartingResistance {
+                specific: w?,
+                fade_speed_mps: fade?,
+            }))
+        }
+        None => Some(None),
+    };
+    let traction = match &v.traction {
+        Some(t) => {
+            let fmax = l.positive(&t.max_force, Expect::FORCE, &f("traction.max_force"), false);
+            let power = l.opt_positive(
+                &t.power,
+                Expect::POWER,
+                &f("traction.power"),
+                f64::INFINITY,
+                false,
+            );
+            let vmax = l.opt_positive(
+                &t.max_speed,
+                Expect::SPEED,
+                &f("traction.max_speed"),
+                f64::INFINITY,
+                false,
+            );
+            let tau = l.opt_positive(
+                &t.response_time,
+                Expect::TIME,
+                &f("traction.response_time"),
+                0.0,
+                true,
+            );
+            if let (Some(vm), Some(q)) = (vmax, &t.max_speed) {
+                if vm <= TractionCharacteristic::SPEED_LIMIT_BAND_MPS {
+                    l.err(
+                        q.0.span(),
+                        format!("`{}` must exceed 0.5 m/s", f("traction.max_speed")),
+                        None,
+                    );
+                }
+            }
+            Some(Some(TractionCharacteristic {
+                max_force_n: fmax?,
+                power_w: power?,
+                max_speed_mps: vmax?,
+                response_time_s: tau?,
+            }))
+        }
+        None => Some(None),
+    };
+    Some(Vehicle {
+        kind: name.to_string(),
+        mass_kg: mass?,
+        rotating_mass_kg: rotating?,
+        length_m: length?,
+        resistance: resistance?,
+        starting_resistance: starting?,
+        traction: traction?,
+    })
+}
+
+/// Parses "N * type", "N x type" or "type".
+fn consist_entry(text: &str) -> Result<(usize, &str), String> {
+    let t = text.trim();
+    for sep in ['*', 'x', '×'] {
+        if let Some((n, name)) = t.split_once(sep) {
+            let n = n.trim();
+            if !n.is_empty() && n.chars().all(|c| c.is_ascii_digit()) {
+                let count: usize = n.parse().map_err(|_| format!("`{n}` is not a count"))?;
+                if count == 0 {
+                    return Err("a count must be at least 1".into());
+                }
+                return Ok((count, name.trim()));
+            }
+        }
+    }
+    if t.is_empty() {
+        return Err("empty consist entry".into());
+    }
+    Ok((1, t))
+}
+
+fn lower_train(
+    l: &mut Lower,
+    raw: &RawScenario,
+    vehicles: &BTreeMap<String, Vehicle>,
+) -> Option<TrainSpec> {
+    let t = &raw.train;
+    let mut list = Vec::new();
+    let mut ok = true;
+    for entry in &t.consist {
+        match consist_entry(entry.get()) {
+            Ok((n, name)) => match vehicles.get(name) {
+                Some(v) => list.extend(std::iter::repeat_n(v.clone(), n)),
+                None => {
+                    ok = false;
+                    if raw.vehicles.contains_key(name) {
+                        continue; // the type itself had errors, already reported
+                    }
+                    let help = nearest(name, raw.vehicles.keys().map(|k| k.as_str()), 2)
+                        .map(|s| format!("did you mean `{s}`?"))
+                        .or_else(|| {
+                            Some(format!(
+                                "defined vehicle types: {}",
+                                raw.vehicles.keys().cloned().collect::<Vec<_>>().join(", ")
+                            ))
+                        });
+                    l.err(
+                        entry.span(),
+                        format!("unknown vehicle type `{name}` in train.consist"),
+                        help,
+                    );
+                }
+            },
+            Err(e) => {
+                ok = false;
+                l.err(
+                    entry.span(),
+                    format!("train.consist: {e}"),
+                    Some("write \"loco\" or \"40 * wagon\"".into()),
+                );
+            }
+        }
+    }
+    if ok && list.is_empty() {
+        l.err(
+            0..0,
+            "train.consist is empty: the train needs at least one vehicle",
+            None,
+        );
+        ok = false;
+    }
+    let x0 = l.opt(
+        &t.initial_position,
+        Expect::LENGTH,
+        "train.initial_position",
+        0.0,
+    );
+    let v0 = l.opt(&t.initial_speed, Expect::SPEED, "train.initial_speed", 0.0);
+    let law = match &t.curve_resistance {
+        Some(s) => l.choice(
+            s,
+            "train.curve_resistance",
+            &[
+                ("roeckl", CurveResistanceLaw::Roeckl),
+                ("tbt600", CurveResistanceLaw::Tbt600),
+                ("area", CurveResistanceLaw::Area),
+                ("none", CurveResistanceLaw::None),
+            ],
+        ),
+        None => Some(CurveResistanceLaw::Roeckl),
+    };
+    let v_std = l.opt_positive(
+        &t.standstill_speed,
+        Expect::SPEED,
+        "train.standstill_speed",
+        0.01,
+        false,
+    );
+    if !ok {
+        return None;
+    }
+    Some(TrainSpec {
+        vehicles: list,
+        initial_position_m: x0?,
+        initial_speed_mps: v0?,
+        curve_resistance: law?,
+        standstill_speed_mps: v_std?,
+    })
+}
+
+fn lower_track(l: &mut Lower, raw: &RawTrack, law: Option<CurveResistanceLaw>) -> Option<Track> {
+    let mut gradients = Vec::new();
+    let mut ok = true;
+    for (i, g) in raw.gradients.iter().enumerate() {
+        let from = l.q(
+            &g.from,
+            Expect::LENGTH,
+            &format!("track.gradients[{i}].from"),
+        );
+        let value = l.q(
+            &g.value,
+            Expect::GRADIENT,
+            &format!("track.gradients[{i}].value"),
+        );
+        match (from, value) {
+            (Some(from_m), Some(gradient)) => {
+                if gradient.abs() > 0.2 {
+                    l.err(
+                        g.value.0.span(),
+                        format!("track.gradients[{i}].value = {gradient} is steeper than 200 permille; a gradient is rise over run"),
+                        Some("write \"6 permille\" or \"0.6 %\"".into()),
+                    );
+                    ok = false;
+                }
+                gradients.push(GradientSection { from_m, gradient })
+            }
+            _ => ok = false,
+        }
+    }
+    let mut curves = Vec::new();
+    for (i, c) in raw.curves.iter().enumerate() {
+        let f = |k: &str| format!("track.curves[{i}].{k}");
+        let from = l.q(&c.from, Expect::LENGTH, &f("from"));
+        let radius = l.positive(&c.radius, Expect::LENGTH, &f("radius"), false);
+        let length = l.positive(&c.length, Expect::LENGTH, &f("length"), true);
+        let tin = l.opt_positive(
+            &c.transition_in,
+            Expect::LENGTH,
+            &f("transition_in"),
+            0.0,
+            true,
+        );
+        let tout = l.opt_positive(
+            &c.transition_out,
+            Expect::LENGTH,
+            &f("transition_out"),
+            0.0,
+            true,
+        );
+        let cant = l.opt_positive(&c.cant, Expect::LENGTH, &f("cant"), 0.0, true);
+        let dir = match &c.direction {
+            Some(s) => l.choice(
+                s,
+                &f("direction"),
+                &[
+                    ("right", CurveDirection::Right),
+                    ("left", CurveDirection::Left),
+                ],
+            ),
+            None => Some(CurveDirection::Right),
+        };
+        if let (Some(r), Some(law)) = (radius, law) {
+            if r <= law.minimum_radius_m() {
+                l.err(
+                    c.radius.0.span(),
+                    format!(
+                        "{} = {r} m is below the {:?} curve-resistance law's range (> {} m)",
+                        f("radius"),
+                        law,
+                        law.minimum_radius_m()
+                    ),
+                    None,
+                );
+                ok = false;
+            }
+        }
+        match (from, radius, length, tin, tout, cant, dir) {
+            (
+                Some(from_m),
+                Some(radius_m),
+                Some(arc_length_m),
+                Some(ti),
+                Some(to),
+                Some(cant_m),
+                Some(direction),
+            ) => curves.push((
+                c.from.0.span(),
+                Curve {
+                    from_m,
+                    transition_in_m: ti,
+                    arc_length_m,
+                    transition_out_m: to,
+                    radius_m,
+                    cant_m,
+                    direction,
+                },
+            )),
+            _ => ok = false,
+        }
+    }
+    if !ok {
+        return None;
+    }
+    let curve_list: Vec<Curve> = curves.iter().map(|(_, c)| c.clone()).collect();
+    match Track::new(&gradients, &curve_list) {
+        Ok(t) => Some(t),
+        Err(e) => {
+            let span = match &e {
+                crate::track::TrackError::GradientOrder(i) => raw.gradients[*i].from.0.span(),
+                crate::track::TrackError::CurveOverlap(i)
+                | crate::track::TrackError::CurveGeometry(i, _) => curves[*i].0.clone(),
+            };
+            l.err(span, format!("track: {e}"), None);
+            None
+        }
+    }
+}
+
+fn lower_driver(l: &mut Lower, raw: &RawDriver) -> Option<Driver> {
+    let Some(points) = &raw.throttle else {
+        return Some(Driver {
+            throttle: Schedule::constant(1.0),
+        });
+    };
+    let mut out = Vec::new();
+    let mut ok = true;
+    for (i, p) in points.get().iter().enumerate() {
+        let t = l.q(&p.at, Expect::TIME, &format!("driver.throttle[{i}].at"));
+        let v = l.q(
+            &p.value,
+            Expect::RATIO,
+            &format!("driver.throttle[{i}].value"),
+        );
+        match (t, v) {
+            (Some(t), Some(v)) => {
+                if !(0.0..=1.0).contains(&v) {
+                    l.err(
+                        p.value.0.span(),
+                        format!("driver.throttle[{i}].value = {v}: the throttle lies in 0..1"),
+                        None,
+                    );
+                    ok = false;
+                }
+                if let Some(&(tp, _)) = out.last() {
+                    if t < tp {
+                        l.err(
+                            p.at.0.span(),
+                            format!("driver.throttle[{i}].at goes back in time ({t} s < {tp} s)"),
+                            None,
+                        );
+                        ok = false;
+                    }
+                }
+                if out.len() >= 2 {
+                    let (ta, _) = out[out.len() - 2];
+                    let (tb, _) = out[out.len() - 1];
+                    if ta == tb && tb == t {
+                        l.err(
+                            p.at.0.span(),
+                            format!("driver.throttle[{i}]: three points at {t} s"),
+                            None,
+                        );
+                        ok = false;
+                    }
+                }
+                out.push((t, v));
+            }
+            _ => ok = false,
+        }
+    }
+    if out.is_empty() {
+        l.err(points.span(), "driver.throttle has no points", None);
+        return None;
+    }
+    ok.then_some(Driver {
+        throttle: Schedule { points: out },
+    })
+}
+
+fn lower_controllers(
+    l: &mut Lower,
+    raw: &BTreeMap<String, RawController>,
+) -> Option<Vec<ControllerSpec>> {
+    let mut out = Vec::new();
+    let mut ok = true;
+    for (name, c) in raw {
+        let f = |k: &str| format!("controllers.{name}.{k}");
+        // The only controller type so far.
+        if l.choice(&c.kind, &f("type"), &[("speed", ())]).is_none() {
+            ok = false;
+            continue;
+        }
+        let period = l.positive(&c.sample_period, Expect::TIME, &f("sample_period"), false);
+        let at = c.kind.span();
+        let target = l.required(
+            &c.target_speed,
+            Expect::SPEED,
+            &f("target_speed"),
+            at.clone(),
+        );
+        let kp = l.opt_positive(&c.gain_p, GAIN_P, &f("gain_p"), 0.5, true);
+        let ki = l.opt_positive(&c.gain_i, GAIN_I, &f("gain_i"), 0.02, true);
+        match (period, target, kp, ki) {
+            (Some(p), Some(t), Some(kp), Some(ki)) => {
+                out.push(ControllerSpec::Speed(SpeedControllerSpec {
+                    name: name.clone(),
+                    sample_period_s: p,
+                    target_speed_mps: t,
+                    gain_p_spm: kp,
+                    gain_i_pm: ki,
+                }))
+            }
+            _ => ok = false,
+        }
+    }
+    ok.then_some(out)
+}
+
+fn lower_solver(l: &mut Lower, raw: &RawSolver) -> Option<SolverSettings> {
+    let d = SolverSettings::default();
+    let method = match &raw.method {
+        Some(s) => {
+            let opts: Vec<(&'static str, SolverMethod)> = SolverMethod::NAMES
+                .iter()
+                .map(|n| (*n, SolverMethod::from_name(n).expect("listed")))
+                .collect();
+            l.choice(s, "solver.method", &opts)
+        }
+        None => Some(d.method),
+    };
+    let rtol = l.opt_positive(&raw.rtol, Expect::RATIO, "solver.rtol", d.rtol, false);
+    let atol = l.opt_positive(&raw.atol, Expect::RATIO, "solver.atol", d.atol, false);
+    let h0 = l.opt_positive(
+        &raw.initial_step,
+        Expect::TIME,
+        "solver.initial_step",
+        d.initial_step_s,
+        false,
+    );
+    let max_steps = match &raw.max_steps {
+        Some(n) if *n.get() > 0 => Some(*n.get() as usize),
+        Some(n) => {
+            l.err(
+                n.span(),
+                "solver.max_steps must be a positive integer",
+                None,
+            );
+            None
+        }
+        None => Some(d.max_steps),
+    };
+    let init = match &raw.initialisation {
+        Some(s) => l.choice(
+            s,
+            "solver.initialisation",
+            &[
+                ("given", Initialisation::Given),
+                ("steady", Initialisation::Steady),
+            ],
+        ),
+        None => Some(Initialisation::Given),
+    };
+    if let (Some(r), Some(q)) = (rtol, &raw.rtol) {
+        if r >= 0.1 {
+            l.err(
+                q.0.span(),
+                format!("solver.rtol = {r} is too loose to be a tolerance"),
+                None,
+            );
+            return None;
+        }
+    }
+    Some(SolverSettings {
+        method: method?,
+        rtol: rtol?,
+        atol: atol?,
+        initial_step_s: h0?,
+        max_steps: max_steps?,
+        initialisation: init?,
+    })
+}
+
+/// Lowers a deserialised scenario.
+pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
+    let g = match &raw.constants.g {
+        Some(q) => l.positive(q, Expect::ACCELERATION, "constants.g", false),
+        None => Some(Constants::default().g),
+    };
+    let mut vehicles = BTreeMap::new();
+    for (name, v) in &raw.vehicles {
+        if let Some(veh) = lower_vehicle(l, name, v) {
+            vehicles.insert(name.clone(), veh);
+        }
+    }
+    let train = lower_train(l, raw, &vehicles);
+    let track = lower_track(l, &raw.track, train.as_ref().map(|t| t.curve_resistance));
+    let driver = lower_driver(l, &raw.driver);
+    let controllers = lower_controllers(l, &raw.controllers);
+    let solver = lower_solver(l, &raw.solver);
+    let stop_time = l.positive(&raw.stop.time, Expect::TIME, "stop.time", false);
+    let stop_distance = match &raw.stop.distance {
+        Some(q) => l
+            .positive(q, Expect::LENGTH, "stop.distance", false)
+            .map(Some),
+        None => Some(None),
+    };
+    let stop_speed = match &raw.stop.speed {
+        Some(q) => l.positive(q, Expect::SPEED, "stop.speed", true).map(Some),
+        None => Some(None),
+    };
+    let interval = l.opt_positive(
+        &raw.output.interval,
+        Expect::TIME,
+        "output.interval",
+        0.1,
+        false,
+    );
+    let signals = raw.output.signals.as_ref().map(|list| {
+        list.iter()
+            .map(|s| Located {
+                value: s.get().trim().to_string(),
+                origin: l.origin(s.span()),
+            })
+            .collect()
+    });
+    if let (Some(t), Some(dt)) = (stop_time, interval) {
+        if t / dt > 5e7 {
+            l.err(
+                raw.output.interval.as_ref().map_or(0..0, |q| q.0.span()),
+                format!(
+                    "output.interval = {dt} s gives more than 5e7 samples over stop.time = {t} s"
+                ),
+                None,
+            );
+        }
+    }
+    Some(Scenario {
+        name: raw
+            .scenario
+            .name
+            .clone()
+            .unwrap_or_else(|| "unnamed".into()),
+        description: raw.scenario.description.clone().unwrap_or_default(),
+        constants: Constants { g: g? },
+        train: train?,
+        track: track?,
+        driver: driver?,
+        controllers: controllers?,
+        solver: solver?,
+        stop: StopConditions {
+            time_s: stop_time?,
+            distance_m: stop_distance?,
+            speed_mps: stop_speed?,
+        },
+        output: OutputSettings {
+            interval_s: interval?,
+            signals,
+        },
+    })
+}

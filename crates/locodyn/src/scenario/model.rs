@@ -1,0 +1,209 @@
+//! The validated scenario: plain typed structures in SI units. Models read these, never text.
+
+use super::source::Origin;
+use crate::track::{CurveResistanceLaw, Track};
+use crate::train::Vehicle;
+
+/// A value with the place it came from, for errors found after lowering.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Located<T> {
+    pub value: T,
+    pub origin: Origin,
+}
+
+/// Physical constants; every one is a scenario value with a documented default.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Constants {
+    /// Gravitational acceleration [m/s²]; default 9.81 (use 9.80665 to compare with Wende and
+    /// TrainRuns.jl).
+    pub g: f64,
+}
+
+impl Default for Constants {
+    fn default() -> Self {
+        Constants { g: 9.81 }
+    }
+}
+
+/// The train: its vehicles front first and where and how fast it starts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainSpec {
+    pub vehicles: Vec<Vehicle>,
+    /// Position of the train's front on the line at t = 0 [m].
+    pub initial_position_m: f64,
+    pub initial_speed_mps: f64,
+    pub curve_resistance: CurveResistanceLaw,
+    /// Speed scale of the standstill regularisation of resistances [m/s].
+    pub standstill_speed_mps: f64,
+}
+
+/// A piecewise-linear function of time, constant before the first and after the last point.
+/// Two points at the same time make a step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Schedule {
+    /// (time [s], value), sorted by time.
+    pub points: Vec<(f64, f64)>,
+}
+
+impl Schedule {
+    pub fn constant(value: f64) -> Schedule {
+        Schedule {
+            points: vec![(0.0, value)],
+        }
+    }
+
+    /// The value at t; at a step, the value after it.
+    #[inline]
+    pub fn value(&self, t: f64) -> f64 {
+        let n = self.points.partition_point(|p| p.0 <= t);
+        if n == 0 {
+            return self.points[0].1;
+        }
+        if n >= self.points.len() {
+            return self.points[n - 1].1;
+        }
+        let (t0, v0) = self.points[n - 1];
+        let (t1, v1) = self.points[n];
+        v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+    }
+
+    /// The times where the schedule has a kink or a step.
+    pub fn breakpoints(&self) -> impl Iterator<Item = f64> + '_ {
+        self.points.iter().map(|p| p.0)
+    }
+}
+
+/// The driver's command.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Driver {
+    /// Throttle (share of the available tractive effort, 0..1) over time.
+    pub throttle: Schedule,
+}
+
+/// A sampled speed controller (cruise control): a PI law on the speed error gives a throttle
+/// limit in [0, 1] that the driver's throttle cannot exceed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpeedControllerSpec {
+    pub name: String,
+    pub sample_period_s: f64,
+    pub target_speed_mps: f64,
+    /// Throttle per speed error [s/m].
+    pub gain_p_spm: f64,
+    /// Throttle per integrated speed error [1/m].
+    pub gain_i_pm: f64,
+}
+
+/// A discrete controller of the scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControllerSpec {
+    Speed(SpeedControllerSpec),
+}
+
+impl ControllerSpec {
+    pub fn name(&self) -> &str {
+        match self {
+            ControllerSpec::Speed(s) => &s.name,
+        }
+    }
+}
+
+/// The integration method (all from diffsol).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolverMethod {
+    /// Variable-order BDF (orders 1-5), stiff.
+    Bdf,
+    /// TR-BDF2, a second-order L-stable ESDIRK, stiff.
+    TrBdf2,
+    /// ESDIRK3(4), a third-order L-stable ESDIRK, stiff; the default.
+    Esdirk34,
+    /// Tsitouras 5(4), explicit, for non-stiff cases.
+    Tsit45,
+}
+
+impl SolverMethod {
+    pub const NAMES: [&'static str; 4] = ["esdirk34", "tr_bdf2", "bdf", "tsit45"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverMethod::Bdf => "bdf",
+            SolverMethod::TrBdf2 => "tr_bdf2",
+            SolverMethod::Esdirk34 => "esdirk34",
+            SolverMethod::Tsit45 => "tsit45",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<SolverMethod> {
+        match name {
+            "bdf" => Some(SolverMethod::Bdf),
+            "tr_bdf2" => Some(SolverMethod::TrBdf2),
+            "esdirk34" => Some(SolverMethod::Esdirk34),
+            "tsit45" => Some(SolverMethod::Tsit45),
+            _ => None,
+        }
+    }
+}
+
+/// How the state at t = 0 is found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initialisation {
+    /// The state the scenario gives.
+    Given,
+    /// A steady state: every state derivative but the position's is zero (see `sim::steady`).
+    Steady,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverSettings {
+    pub method: SolverMethod,
+    pub rtol: f64,
+    /// Absolute tolerance as a fraction of each state's nominal magnitude.
+    pub atol: f64,
+    pub initial_step_s: f64,
+    pub max_steps: usize,
+    pub initialisation: Initialisation,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            method: SolverMethod::Esdirk34,
+            rtol: 1e-6,
+            atol: 1e-8,
+            initial_step_s: 1e-4,
+            max_steps: 10_000_000,
+            initialisation: Initialisation::Given,
+        }
+    }
+}
+
+/// When the run ends: the first condition reached.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StopConditions {
+    pub time_s: f64,
+    /// Distance travelled from the start [m].
+    pub distance_m: Option<f64>,
+    /// Speed reached, from either side [m/s].
+    pub speed_mps: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputSettings {
+    pub interval_s: f64,
+    /// The signals to record; `None` records every signal.
+    pub signals: Option<Vec<Located<String>>>,
+}
+
+/// A complete, validated scenario.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    pub constants: Constants,
+    pub train: TrainSpec,
+    pub track: Track,
+    pub driver: Driver,
+    pub controllers: Vec<ControllerSpec>,
+    pub solver: SolverSettings,
+    pub stop: StopConditions,
+    pub output: OutputSettings,
+}

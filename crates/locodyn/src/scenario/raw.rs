@@ -1,0 +1,299 @@
+//! The scenario file as written: serde types that keep the span of every value.
+//!
+//! Every dimensional value is a [`Q`]: a bare number in SI or a string with units
+//! (`"37.4 kN/mm"`), or `"$name"` to use a named parameter of `[parameters]`. Unknown keys are
+//! errors (`deny_unknown_fields`), so a misspelt key never runs silently with a default.
+
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+
+use schemars::{json_schema, JsonSchema, Schema, SchemaGenerator};
+use serde::{Deserialize, Deserializer};
+
+/// A value with its byte span in the scenario text.
+#[derive(Clone, Debug)]
+pub struct Sp<T>(pub toml::Spanned<T>);
+
+impl<T> Sp<T> {
+    pub fn get(&self) -> &T {
+        self.0.get_ref()
+    }
+    pub fn span(&self) -> std::ops::Range<usize> {
+        self.0.span()
+    }
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Sp<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        toml::Spanned::<T>::deserialize(d).map(Sp)
+    }
+}
+
+impl<T: JsonSchema> JsonSchema for Sp<T> {
+    fn inline_schema() -> bool {
+        T::inline_schema()
+    }
+    fn schema_name() -> Cow<'static, str> {
+        T::schema_name()
+    }
+    fn json_schema(g: &mut SchemaGenerator) -> Schema {
+        T::json_schema(g)
+    }
+}
+
+/// A number or a string, as the file has it.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum RawNumber {
+    Number(f64),
+    Text(String),
+}
+
+/// A quantity: SI number, string with units, or `"$parameter"`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(transparent)]
+pub struct Q(pub Sp<RawNumber>);
+
+impl JsonSchema for Q {
+    fn schema_name() -> Cow<'static, str> {
+        "Quantity".into()
+    }
+    fn json_schema(_: &mut SchemaGenerator) -> Schema {
+        json_schema!({
+            "description": "A number in SI units, a string with units such as \"37.4 kN/mm\", \"60 km/h\", \"27 permille\", or \"$name\" for a named parameter",
+            "anyOf": [
+                { "type": "number" },
+                { "type": "string", "pattern": "^\\s*([-+]?(\\d+\\.?\\d*|\\.\\d+)([eE][-+]?\\d+)?\\s*.*|\\$[A-Za-z_][A-Za-z0-9_]*)$" }
+            ]
+        })
+    }
+}
+
+pub type SStr = Sp<String>;
+
+/// Name and description of the scenario.
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawMeta {
+    pub name: Option<String>,
+    pub description: Option<String>,
+}
+
+/// Physical constants.
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawConstants {
+    /// Gravitational acceleration; default "9.81 m/s^2".
+    pub g: Option<Q>,
+}
+
+/// Running resistance of a vehicle. `model` chooses the law; each law takes its own keys:
+/// davis: a [N], b [N s/m], c [N s^2/m^2];
+/// strahl: f0, f2 [permille], dv [speed, default 0];
+/// sauthoff: f0, f1, f2 [permille], dv [speed, default 15 km/h];
+/// traction_unit: f_driving0, f_carrying0, f2 [permille], driving_mass [mass, default all of
+/// the vehicle], dv [default 15 km/h];
+/// specific_kmh (TB/T 1407 form w0 = a + b V + c V^2 in N/kN, V in km/h): a, b, c as plain numbers;
+/// none.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawResistance {
+    pub model: SStr,
+    pub a: Option<Q>,
+    pub b: Option<Q>,
+    pub c: Option<Q>,
+    pub f0: Option<Q>,
+    pub f1: Option<Q>,
+    pub f2: Option<Q>,
+    pub f_driving0: Option<Q>,
+    pub f_carrying0: Option<Q>,
+    pub driving_mass: Option<Q>,
+    pub dv: Option<Q>,
+}
+
+/// Breakaway resistance: `specific` (e.g. "5 permille", i.e. N/kN) at standstill, fading
+/// linearly to zero at `fade_speed` (default 5 km/h).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawStartingResistance {
+    pub specific: Q,
+    pub fade_speed: Option<Q>,
+}
+
+/// Tractive-effort envelope at the wheel rims of a traction unit.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawTraction {
+    /// Starting (maximum) tractive effort.
+    pub max_force: Q,
+    /// Power at the wheel rims (omit for a pure force limit).
+    pub power: Option<Q>,
+    /// Maximum speed; the force falls to zero over the last 0.5 m/s below it.
+    pub max_speed: Option<Q>,
+    /// Time constant of the force build-up (default 0: the force follows the throttle at once).
+    pub response_time: Option<Q>,
+}
+
+/// A vehicle type.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawVehicle {
+    pub mass: Q,
+    pub length: Q,
+    /// Effective mass factor gamma = (m + m_rot)/m (e.g. 1.06); or give `rotating_mass`.
+    pub rotating_mass_factor: Option<Q>,
+    /// Equivalent mass of the rotating parts; or give `rotating_mass_factor`.
+    pub rotating_mass: Option<Q>,
+    pub resistance: Option<RawResistance>,
+    pub starting_resistance: Option<RawStartingResistance>,
+    pub traction: Option<RawTraction>,
+}
+
+/// The train: a consist of vehicle types, front first.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawTrain {
+    /// Vehicle types front first; "N * type" repeats a type, e.g. ["loco", "40 * wagon"].
+    pub consist: Vec<SStr>,
+    /// Position of the front on the line at t = 0 (default 0 m).
+    pub initial_position: Option<Q>,
+    /// Speed at t = 0 (default 0).
+    pub initial_speed: Option<Q>,
+    /// Curve resistance law: "roeckl" (default), "tbt600", "area" or "none".
+    pub curve_resistance: Option<SStr>,
+    /// Speed scale of the standstill regularisation of resistances (default 0.01 m/s).
+    pub standstill_speed: Option<Q>,
+}
+
+/// A section of constant gradient from `from` to the next section.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawGradient {
+    pub from: Q,
+    /// Rise over run, positive uphill: "6 permille", "0.6 %".
+    pub value: Q,
+}
+
+/// A horizontal curve.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawCurve {
+    /// Start of the entry transition.
+    pub from: Q,
+    pub radius: Q,
+    /// Length of the arc of full radius.
+    pub length: Q,
+    pub transition_in: Option<Q>,
+    pub transition_out: Option<Q>,
+    pub cant: Option<Q>,
+    /// "right" (default) or "left", seen in the direction of travel.
+    pub direction: Option<SStr>,
+}
+
+/// The line.
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawTrack {
+    #[serde(default)]
+    pub gradients: Vec<RawGradient>,
+    #[serde(default)]
+    pub curves: Vec<RawCurve>,
+}
+
+/// A point of the throttle schedule.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawSchedulePoint {
+    pub at: Q,
+    pub value: Q,
+}
+
+/// The driver: throttle over time, linear between points (default full throttle throughout).
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawDriver {
+    pub throttle: Option<Sp<Vec<RawSchedulePoint>>>,
+}
+
+/// A discrete controller, `type = "speed"`: sampled PI cruise control that limits the throttle.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawController {
+    #[serde(rename = "type")]
+    pub kind: SStr,
+    pub sample_period: Q,
+    pub target_speed: Option<Q>,
+    /// Throttle per speed error, e.g. "0.5 1/(m/s)".
+    pub gain_p: Option<Q>,
+    /// Throttle per integrated speed error, e.g. "0.05 1/m".
+    pub gain_i: Option<Q>,
+}
+
+/// The integrator.
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawSolver {
+    /// "esdirk34" (default), "tr_bdf2", "bdf" or "tsit45".
+    pub method: Option<SStr>,
+    pub rtol: Option<Q>,
+    /// Absolute tolerance as a fraction of each state's nominal magnitude.
+    pub atol: Option<Q>,
+    pub initial_step: Option<Q>,
+    pub max_steps: Option<Sp<i64>>,
+    /// "given" (default) or "steady".
+    pub initialisation: Option<SStr>,
+}
+
+/// When the run stops: the first condition reached.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawStop {
+    pub time: Q,
+    /// Distance travelled from the start.
+    pub distance: Option<Q>,
+    /// Speed reached (from below or above).
+    pub speed: Option<Q>,
+}
+
+/// What is recorded.
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutput {
+    /// Output interval of the time series (default 0.1 s).
+    pub interval: Option<Q>,
+    /// Signals to record (default: all).
+    pub signals: Option<Vec<SStr>>,
+}
+
+/// A locodyn scenario.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawScenario {
+    #[serde(default)]
+    pub scenario: RawMeta,
+    #[serde(default)]
+    pub constants: RawConstants,
+    /// Named values, used elsewhere as "$name"; one `--set parameters.name=...` changes every use.
+    #[serde(default)]
+    pub parameters: BTreeMap<String, Q>,
+    /// Vehicle types by name.
+    pub vehicles: BTreeMap<String, RawVehicle>,
+    pub train: RawTrain,
+    #[serde(default)]
+    pub track: RawTrack,
+    #[serde(default)]
+    pub driver: RawDriver,
+    /// Discrete controllers by name.
+    #[serde(default)]
+    pub controllers: BTreeMap<String, RawController>,
+    #[serde(default)]
+    pub solver: RawSolver,
+    pub stop: RawStop,
+    #[serde(default)]
+    pub output: RawOutput,
+}
+
+/// The JSON Schema of the scenario format.
+pub fn json_schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(RawScenario)).expect("schema serialises")
+}

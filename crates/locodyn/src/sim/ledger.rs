@@ -1,0 +1,58 @@
+//! The energy ledger of a run.
+//!
+//! Balance: ΔE_kin + ΔE_pot = W_traction − D_resistance − D_curve, where the work and dissipation
+//! terms are quadratures integrated with the dynamics and the energies are evaluated from the
+//! initial and final states (E_pot from the track's elevation, not from the integrated gravity
+//! work, so the balance checks the integration). The integrated gravity work is reported too; it
+//! must equal −ΔE_pot.
+
+use super::system::{LedgerTerm, System, V, X};
+
+/// Work, dissipation and energy changes of a run [J].
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnergyLedger {
+    pub traction_work_j: f64,
+    pub resistance_dissipation_j: f64,
+    pub curve_resistance_dissipation_j: f64,
+    pub gravity_work_j: f64,
+    pub kinetic_energy_change_j: f64,
+    pub potential_energy_change_j: f64,
+    /// ΔE_kin + ΔE_pot − W_traction + D_resistance + D_curve.
+    pub residual_j: f64,
+    /// |residual| divided by the largest term of the balance.
+    pub balance_rel_error: f64,
+    /// W_gravity + ΔE_pot: the integrated gravity work against the potential energy.
+    pub gravity_consistency_j: f64,
+}
+
+impl EnergyLedger {
+    pub fn new(system: &System, y0: &[f64], y1: &[f64]) -> EnergyLedger {
+        let q = |term: LedgerTerm| y1[system.ledger_index(term)] - y0[system.ledger_index(term)];
+        let train = &system.train;
+        let dkin = train.kinetic_energy(y1[V]) - train.kinetic_energy(y0[V]);
+        let dpot = train.potential_energy(y1[X]) - train.potential_energy(y0[X]);
+        let w_t = q(LedgerTerm::TractionWork);
+        let d_r = q(LedgerTerm::ResistanceDissipation);
+        let d_c = q(LedgerTerm::CurveDissipation);
+        let w_g = q(LedgerTerm::GravityWork);
+        let residual = dkin + dpot - w_t + d_r + d_c;
+        let largest = [dkin, dpot, w_t, d_r, d_c]
+            .iter()
+            .fold(0.0f64, |a, b| a.max(b.abs()));
+        EnergyLedger {
+            traction_work_j: w_t,
+            resistance_dissipation_j: d_r,
+            curve_resistance_dissipation_j: d_c,
+            gravity_work_j: w_g,
+            kinetic_energy_change_j: dkin,
+            potential_energy_change_j: dpot,
+            residual_j: residual,
+            balance_rel_error: if largest > 0.0 {
+                residual.abs() / largest
+            } else {
+                0.0
+            },
+            gravity_consistency_j: w_g + dpot,
+        }
+    }
+}

@@ -1,0 +1,12 @@
+//! The simulation kernel: the assembled system, discrete controllers, the integration loop, the
+//! steady-state initialisation and the energy ledger.
+
+pub mod controller;
+pub mod ledger;
+pub mod run;
+pub mod steady;
+pub mod system;
+
+pub use ledger::EnergyLedger;
+pub use run::{run, Failure, RunResult, SetupError, SolverStats, StopReason, TimeSeries};
+pub use system::{Inputs, LedgerTerm, System};

@@ -1,0 +1,682 @@
+//! The simulation loop: diffsol integrates the assembled system between breakpoints; the
+//! discrete controllers run at their sample instants with zero-order hold; the recorder samples
+//! the solver's dense output on a fixed grid into preallocated column buffers.
+//!
+//! Breakpoints are integration stops: every controller sample instant and every kink or step of
+//! the driver's schedule. At each stop the controllers update their held outputs and the solver
+//! restarts from the current state with a fresh derivative (one-step methods restart cheaply;
+//! BDF falls back to order one, see docs/kernel.md). Stop conditions on distance and speed are
+//! roots of diffsol's event function, located to solver precision.
+
+use std::cell::{Cell, RefCell};
+use std::time::Instant;
+
+use diffsol::{
+    NalgebraLU, NalgebraMat, NalgebraVec, OdeBuilder, OdeEquations, OdeSolverMethod,
+    OdeSolverStopReason, Vector,
+};
+use num_dual::Dual64;
+
+use super::controller::{Measurements, SpeedController, Transition};
+use super::ledger::EnergyLedger;
+use super::steady::{self, SteadyUnknown};
+use super::system::{Inputs, System, BASE_SIGNALS, V, X};
+use crate::scenario::{ControllerSpec, Initialisation, Scenario, SolverMethod};
+
+type M = NalgebraMat<f64>;
+type LS = NalgebraLU<f64>;
+
+/// Why a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StopReason {
+    Time,
+    Distance,
+    Speed,
+    /// Numerical trouble; everything recorded up to it is kept.
+    Failure(Failure),
+}
+
+impl StopReason {
+    pub fn name(&self) -> &'static str {
+        match self {
+            StopReason::Time => "time",
+            StopReason::Distance => "distance",
+            StopReason::Speed => "speed",
+            StopReason::Failure(_) => "failure",
+        }
+    }
+}
+
+/// What went wrong, when, and in which state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Failure {
+    pub time_s: f64,
+    pub state: Option<String>,
+    pub message: String,
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "at t = {:.6} s: {}", self.time_s, self.message)?;
+        if let Some(s) = &self.state {
+            write!(f, " (state `{s}`)")?;
+        }
+        Ok(())
+    }
+}
+
+/// The recorded time series: one buffer per column.
+#[derive(Clone, Debug, Default)]
+pub struct TimeSeries {
+    pub names: Vec<String>,
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl TimeSeries {
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, |c| c.len())
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.columns[i].as_slice())
+    }
+}
+
+/// Counters of the numerical work.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SolverStats {
+    pub steps: usize,
+    pub rejected_steps: usize,
+    pub rhs_evaluations: u64,
+    pub jacobian_vector_products: u64,
+    pub linear_solver_setups: usize,
+    pub restarts: usize,
+}
+
+/// Everything a run produces.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub stop: StopReason,
+    pub final_time_s: f64,
+    pub initial_state: Vec<f64>,
+    pub final_state: Vec<f64>,
+    pub state_names: Vec<String>,
+    pub series: TimeSeries,
+    pub transitions: Vec<Transition>,
+    pub ledger: EnergyLedger,
+    pub stats: SolverStats,
+    /// Wall time of the simulation loop only (solver, models, controllers, recording).
+    pub wall_time_s: f64,
+    /// Controllers and the names of their state codes, as recorded in `<name>_state`.
+    pub controller_states: Vec<(String, Vec<&'static str>)>,
+}
+
+/// A scenario that cannot be started.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SetupError(pub String);
+
+impl std::fmt::Display for SetupError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for SetupError {}
+
+/// The discrete controllers of a run.
+struct Controllers {
+    speed: Vec<SpeedController>,
+    /// Next sample index of each controller.
+    next: Vec<u64>,
+}
+
+impl Controllers {
+    fn new(specs: &[ControllerSpec]) -> Controllers {
+        let speed: Vec<SpeedController> = specs
+            .iter()
+            .map(|s| match s {
+                ControllerSpec::Speed(s) => SpeedController::new(s.clone()),
+            })
+            .collect();
+        Controllers {
+            next: vec![0; speed.len()],
+            speed,
+        }
+    }
+
+    fn next_sample_time(&self) -> f64 {
+        self.speed
+            .iter()
+            .zip(&self.next)
+            .map(|(c, &k)| k as f64 * c.spec.sample_period_s)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Runs every controller whose sample instant is `t`; returns whether any ran.
+    fn sample_due(&mut self, t: f64, y: &[f64], log: &mut Vec<Transition>) -> bool {
+        let mut any = false;
+        for (c, k) in self.speed.iter_mut().zip(self.next.iter_mut()) {
+            let tk = *k as f64 * c.spec.sample_period_s;
+            if (tk - t).abs() <= 1e-9 * t.abs().max(1.0) {
+                if let Some(tr) = c.sample(tk, Measurements { speed_mps: y[V] }) {
+                    log.push(tr);
+                }
+                *k += 1;
+                any = true;
+            }
+        }
+        any
+    }
+
+    fn inputs(&self) -> Inputs {
+        Inputs {
+            throttle_limit: self.speed.iter().map(|c| c.output()).fold(1.0, f64::min),
+        }
+    }
+
+    fn signal_names(&self) -> Vec<String> {
+        self.speed
+            .iter()
+            .flat_map(|c| {
+                [
+                    format!("{}_throttle_limit", c.spec.name),
+                    format!("{}_state", c.spec.name),
+                ]
+            })
+            .collect()
+    }
+
+    fn signals(&self, out: &mut [f64]) {
+        for (i, c) in self.speed.iter().enumerate() {
+            out[2 * i] = c.output();
+            out[2 * i + 1] = c.state().code() as f64;
+        }
+    }
+}
+
+/// Column selection of the recorder.
+struct Recorder {
+    selected: Vec<usize>,
+    series: TimeSeries,
+    scratch: Vec<f64>,
+    interval: f64,
+    next_index: u64,
+}
+
+impl Recorder {
+    fn new(
+        all_names: Vec<String>,
+        wanted: Option<&[String]>,
+        interval: f64,
+        capacity: usize,
+    ) -> Result<Recorder, SetupError> {
+        let selected: Vec<usize> = match wanted {
+            None => (0..all_names.len()).collect(),
+            Some(list) => {
+                let mut idx = vec![0]; // t_s always first
+                for w in list {
+                    match all_names.iter().position(|n| n == w) {
+                        Some(0) => {}
+                        Some(i) => idx.push(i),
+                        None => {
+                            let help =
+                                crate::text::nearest(w, all_names.iter().map(|s| s.as_str()), 3)
+                                    .map(|s| format!(" (did you mean `{s}`?)"))
+                                    .unwrap_or_default();
+                            return Err(SetupError(format!(
+                                "output.signals: unknown signal `{w}`{help}; available: {}",
+                                all_names.join(", ")
+                            )));
+                        }
+                    }
+                }
+                idx
+            }
+        };
+        let names = selected.iter().map(|&i| all_names[i].clone()).collect();
+        let columns = selected
+            .iter()
+            .map(|_| Vec::with_capacity(capacity))
+            .collect();
+        Ok(Recorder {
+            scratch: vec![0.0; all_names.len()],
+            selected,
+            series: TimeSeries { names, columns },
+            interval,
+            next_index: 0,
+        })
+    }
+
+    fn next_time(&self) -> f64 {
+        self.next_index as f64 * self.interval
+    }
+
+    fn push(&mut self, system: &System, controllers: &Controllers, t: f64, y: &[f64]) {
+        let inputs = controllers.inputs();
+        let nb = BASE_SIGNALS.len();
+        system.signals(t, y, &inputs, &mut self.scratch[..nb]);
+        controllers.signals(&mut self.scratch[nb..]);
+        for (col, &i) in self.series.columns.iter_mut().zip(&self.selected) {
+            col.push(self.scratch[i]);
+        }
+    }
+
+    fn last_time(&self) -> Option<f64> {
+        self.series.columns.first().and_then(|c| c.last().copied())
+    }
+}
+
+/// Runs a scenario. `progress` is called now and then with the simulated time.
+pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, SetupError> {
+    let system = System::new(sc);
+    let n = system.len();
+    let mut controllers = Controllers::new(&sc.controllers);
+
+    // Initial state.
+    let mut y0 = vec![0.0; n];
+    y0[X] = sc.train.initial_position_m;
+    y0[V] = sc.train.initial_speed_mps;
+    if sc.solver.initialisation == Initialisation::Steady {
+        let unknown = if controllers.speed.is_empty() {
+            SteadyUnknown::Speed
+        } else {
+            SteadyUnknown::Throttle
+        };
+        let st = steady::solve(&system, &y0, unknown)
+            .map_err(|e| SetupError(format!("steady-state initialisation: {e}")))?;
+        y0 = st.state;
+        if let Some(u) = st.throttle_limit {
+            for c in &mut controllers.speed {
+                c.trim(y0[V], u);
+            }
+        }
+    }
+    let x_start = y0[X];
+
+    let mut all_names: Vec<String> = BASE_SIGNALS.iter().map(|s| s.to_string()).collect();
+    all_names.extend(controllers.signal_names());
+    let wanted: Option<Vec<String>> = sc
+        .output
+        .signals
+        .as_ref()
+        .map(|l| l.iter().map(|s| s.value.clone()).collect());
+    let capacity = ((sc.stop.time_s / sc.output.interval_s) as usize + 2).min(1 << 24);
+    let mut recorder = Recorder::new(all_names, wanted.as_deref(), sc.output.interval_s, capacity)?;
+
+    let clock = Instant::now();
+    let mut transitions = Vec::new();
+    controllers.sample_due(0.0, &y0, &mut transitions);
+
+    let inputs = Cell::new(controllers.inputs());
+    let rhs_count = Cell::new(0u64);
+    let jvp_count = Cell::new(0u64);
+    let dual_y = RefCell::new(vec![Dual64::from(0.0); n]);
+    let dual_dy = RefCell::new(vec![Dual64::from(0.0); n]);
+    let atol: Vec<f64> = system
+        .nominal()
+        .iter()
+        .map(|s| s * sc.solver.atol)
+        .collect();
+    let stop_distance = sc.stop.distance_m;
+    let stop_speed = sc.stop.speed_mps;
+    let v0 = y0[V];
+    let y_init = y0.clone();
+
+    let sys = &system;
+    let problem = OdeBuilder::<M>::new()
+        .t0(0.0)
+        .h0(sc.solver.initial_step_s)
+        .rtol(sc.solver.rtol)
+        .atol(atol)
+        .rhs_implicit(
+            |y: &[f64], _p: &[f64], t: f64, dy: &mut [f64]| {
+                rhs_count.set(rhs_count.get() + 1);
+                sys.rhs(t, y, &inputs.get(), dy);
+            },
+            |y: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| {
+                jvp_count.set(jvp_count.get() + 1);
+                let mut yd = dual_y.borrow_mut();
+                let mut dyd = dual_dy.borrow_mut();
+                for ((d, &a), &b) in yd.iter_mut().zip(y).zip(v) {
+                    *d = Dual64::new(a, b);
+                }
+                sys.rhs(t, &yd, &inputs.get(), &mut dyd);
+                for (o, d) in jv.iter_mut().zip(dyd.iter()) {
+                    *o = d.eps;
+                }
+            },
+        )
+        .init(
+            move |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y_init),
+            n,
+        )
+        .root(
+            move |y: &[f64], _p: &[f64], _t: f64, g: &mut [f64]| {
+                g[0] = stop_distance.map_or(1.0, |d| d - (y[X] - x_start));
+                g[1] = stop_speed.map_or(1.0, |s| {
+                    // Orientation so that the start lies on the positive side.
+                    if v0 <= s {
+                        s - y[V]
+                    } else {
+                        y[V] - s
+                    }
+                });
+            },
+            2,
+        )
+        .build()
+        .map_err(|e| SetupError(format!("cannot build the ODE problem: {e}")))?;
+    let mut problem = problem;
+    problem.ode_options.max_number_timesteps = sc.solver.max_steps;
+    problem.ode_options.max_error_test_failures = 60;
+
+    let time_bps: Vec<f64> = {
+        let mut v: Vec<f64> = system
+            .time_breakpoints()
+            .into_iter()
+            .filter(|&t| t > 0.0 && t < sc.stop.time_s)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+
+    let outcome = {
+        let ctx = Loop {
+            system: &system,
+            stop_time: sc.stop.time_s,
+            time_bps: &time_bps,
+            inputs: &inputs,
+            rhs_count: &rhs_count,
+        };
+        let r = match sc.solver.method {
+            SolverMethod::Bdf => problem.bdf::<LS>().map(|mut s| {
+                ctx.drive(
+                    &mut s,
+                    &mut controllers,
+                    &mut recorder,
+                    &mut transitions,
+                    progress,
+                )
+            }),
+            SolverMethod::TrBdf2 => problem.tr_bdf2::<LS>().map(|mut s| {
+                ctx.drive(
+                    &mut s,
+                    &mut controllers,
+                    &mut recorder,
+                    &mut transitions,
+                    progress,
+                )
+            }),
+            SolverMethod::Esdirk34 => problem.esdirk34::<LS>().map(|mut s| {
+                ctx.drive(
+                    &mut s,
+                    &mut controllers,
+                    &mut recorder,
+                    &mut transitions,
+                    progress,
+                )
+            }),
+            SolverMethod::Tsit45 => problem.tsit45().map(|mut s| {
+                ctx.drive(
+                    &mut s,
+                    &mut controllers,
+                    &mut recorder,
+                    &mut transitions,
+                    progress,
+                )
+            }),
+        };
+        r.map_err(|e| SetupError(format!("cannot start the solver: {e}")))?
+    };
+    let wall_time_s = clock.elapsed().as_secs_f64();
+
+    let ledger = EnergyLedger::new(&system, &y0, &outcome.final_state);
+    let mut stats = outcome.stats;
+    stats.rhs_evaluations = rhs_count.get();
+    stats.jacobian_vector_products = jvp_count.get();
+    Ok(RunResult {
+        stop: outcome.stop,
+        final_time_s: outcome.final_time,
+        initial_state: y0,
+        final_state: outcome.final_state,
+        state_names: system.state_names().to_vec(),
+        series: recorder.series,
+        transitions,
+        ledger,
+        stats,
+        wall_time_s,
+        controller_states: controllers
+            .speed
+            .iter()
+            .map(|c| {
+                (
+                    c.spec.name.clone(),
+                    super::controller::SpeedState::NAMES.to_vec(),
+                )
+            })
+            .collect(),
+    })
+}
+
+struct Outcome {
+    stop: StopReason,
+    final_time: f64,
+    final_state: Vec<f64>,
+    stats: SolverStats,
+}
+
+struct Loop<'a> {
+    system: &'a System,
+    stop_time: f64,
+    time_bps: &'a [f64],
+    inputs: &'a Cell<Inputs>,
+    rhs_count: &'a Cell<u64>,
+}
+
+impl Loop<'_> {
+    fn drive<'p, Eqn, S>(
+        &self,
+        solver: &mut S,
+        controllers: &mut Controllers,
+        rec: &mut Recorder,
+        log: &mut Vec<Transition>,
+        progress: &mut dyn FnMut(f64),
+    ) -> Outcome
+    where
+        Eqn: OdeEquations<T = f64, V = NalgebraVec<f64>> + 'p,
+        S: OdeSolverMethod<'p, Eqn>,
+    {
+        let n = self.system.len();
+        let ctx = *solver.state().y.context();
+        let mut buf = NalgebraVec::<f64>::zeros(n, ctx);
+        let mut t = 0.0;
+        let mut bp_index = 0;
+        let mut restarts = 0;
+        let tol = |t: f64| 1e-9 * t.abs().max(1.0);
+        let mut last_progress = Instant::now();
+
+        // The sample at t = 0, after the controllers' first update.
+        let y0 = solver.state().y.batch_as_slice(0).to_vec();
+        rec.push(self.system, controllers, 0.0, &y0);
+        rec.next_index = 1;
+
+        let stop = 'outer: loop {
+            while bp_index < self.time_bps.len() && self.time_bps[bp_index] <= t + tol(t) {
+                bp_index += 1;
+            }
+            let next_bp = self
+                .time_bps
+                .get(bp_index)
+                .copied()
+                .unwrap_or(f64::INFINITY);
+            let t_next = next_bp
+                .min(controllers.next_sample_time())
+                .min(self.stop_time);
+            if t_next > t + tol(t) {
+                if let Err(e) = solver.set_stop_time(t_next) {
+                    break 'outer StopReason::Failure(Failure {
+                        time_s: t,
+                        state: None,
+                        message: format!("solver refused the stop time {t_next}: {e}"),
+                    });
+                }
+                loop {
+                    match solver.step() {
+                        Ok(OdeSolverStopReason::InternalTimestep) => {
+                            let tc = solver.state().t;
+                            if let Some(f) =
+                                self.check_finite(solver.state().y.batch_as_slice(0), tc)
+                            {
+                                break 'outer StopReason::Failure(f);
+                            }
+                            self.record_until(solver, rec, controllers, &mut buf, tc);
+                            if last_progress.elapsed().as_millis() > 100 {
+                                progress(tc);
+                                last_progress = Instant::now();
+                            }
+                        }
+                        Ok(OdeSolverStopReason::TstopReached) => {
+                            let tc = solver.state().t;
+                            if let Some(f) =
+                                self.check_finite(solver.state().y.batch_as_slice(0), tc)
+                            {
+                                break 'outer StopReason::Failure(f);
+                            }
+                            self.record_until(solver, rec, controllers, &mut buf, tc - tol(tc));
+                            break;
+                        }
+                        Ok(OdeSolverStopReason::RootFound(tr, idx)) => {
+                            if let Err(e) = solver.state_mut_back(tr) {
+                                break 'outer StopReason::Failure(Failure {
+                                    time_s: tr,
+                                    state: None,
+                                    message: format!("cannot return to the event time: {e}"),
+                                });
+                            }
+                            self.record_until(solver, rec, controllers, &mut buf, tr);
+                            t = tr;
+                            break 'outer if idx == 0 {
+                                StopReason::Distance
+                            } else {
+                                StopReason::Speed
+                            };
+                        }
+                        Err(e) => {
+                            let tc = solver.state().t;
+                            let y = solver.state().y.batch_as_slice(0).to_vec();
+                            break 'outer StopReason::Failure(Failure {
+                                time_s: tc,
+                                state: self.fastest_state(tc, &y),
+                                message: format!("integration failed: {e}"),
+                            });
+                        }
+                    }
+                }
+            }
+            t = t_next;
+            if t >= self.stop_time - tol(self.stop_time) {
+                break StopReason::Time;
+            }
+            // Events at t: controller samples (zero-order hold), then a restart of the solver.
+            let y = solver.state().y.batch_as_slice(0).to_vec();
+            controllers.sample_due(t, &y, log);
+            self.inputs.set(controllers.inputs());
+            {
+                let st = solver.state_mut();
+                let mut dy = vec![0.0; n];
+                self.system.rhs(t, &y, &self.inputs.get(), &mut dy);
+                self.rhs_count.set(self.rhs_count.get() + 1);
+                st.dy.batch_as_mut_slice(0).copy_from_slice(&dy);
+            }
+            restarts += 1;
+            if (rec.next_time() - t).abs() <= tol(t) {
+                rec.push(self.system, controllers, t, &y);
+                rec.next_index += 1;
+            }
+        };
+
+        let final_time = solver.state().t.min(if matches!(stop, StopReason::Time) {
+            self.stop_time
+        } else {
+            f64::INFINITY
+        });
+        let final_time = if matches!(stop, StopReason::Distance | StopReason::Speed) {
+            t
+        } else {
+            final_time
+        };
+        let final_state = solver.state().y.batch_as_slice(0).to_vec();
+        // The final instant, if it is not on the output grid.
+        if rec
+            .last_time()
+            .is_none_or(|lt| lt < final_time - tol(final_time))
+            && final_state.iter().all(|v| v.is_finite())
+        {
+            rec.push(self.system, controllers, final_time, &final_state);
+        }
+        let st = solver.get_statistics();
+        Outcome {
+            stop,
+            final_time,
+            final_state,
+            stats: SolverStats {
+                steps: st.number_of_steps,
+                rejected_steps: st.number_of_error_test_failures,
+                rhs_evaluations: 0,
+                jacobian_vector_products: 0,
+                linear_solver_setups: st.number_of_linear_solver_setups,
+                restarts,
+            },
+        }
+    }
+
+    /// Records the grid points up to `t_limit` from the solver's dense output.
+    fn record_until<'p, Eqn, S>(
+        &self,
+        solver: &S,
+        rec: &mut Recorder,
+        controllers: &Controllers,
+        buf: &mut NalgebraVec<f64>,
+        t_limit: f64,
+    ) where
+        Eqn: OdeEquations<T = f64, V = NalgebraVec<f64>> + 'p,
+        S: OdeSolverMethod<'p, Eqn>,
+    {
+        while rec.next_time() <= t_limit {
+            let tr = rec.next_time();
+            if solver.interpolate_inplace(tr, buf).is_err() {
+                // Before the current step (only after a restart): nothing to interpolate.
+                rec.next_index += 1;
+                continue;
+            }
+            rec.push(self.system, controllers, tr, buf.batch_as_slice(0));
+            rec.next_index += 1;
+        }
+    }
+
+    fn check_finite(&self, y: &[f64], t: f64) -> Option<Failure> {
+        y.iter().position(|v| !v.is_finite()).map(|i| Failure {
+            time_s: t,
+            state: Some(self.system.state_names()[i].clone()),
+            message: "a state became NaN or infinite".into(),
+        })
+    }
+
+    /// The state changing fastest relative to its magnitude, to name in a failure.
+    fn fastest_state(&self, t: f64, y: &[f64]) -> Option<String> {
+        let mut dy = vec![0.0; y.len()];
+        self.system.rhs(t, y, &self.inputs.get(), &mut dy);
+        let nominal = self.system.nominal();
+        dy.iter()
+            .zip(nominal)
+            .enumerate()
+            .max_by(|a, b| (a.1 .0.abs() / a.1 .1).total_cmp(&(b.1 .0.abs() / b.1 .1)))
+            .map(|(i, _)| self.system.state_names()[i].clone())
+    }
+}

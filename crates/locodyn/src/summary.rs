@@ -1,0 +1,81 @@
+//! The figures a run reports, as the JSON object written to summary.json.
+
+use serde_json::{json, Value};
+
+use crate::scenario::Scenario;
+use crate::sim::system::{V, X};
+use crate::sim::{RunResult, StopReason};
+
+/// Builds summary.json for a run of a scenario.
+pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
+    let l = &r.ledger;
+    let distance = r.final_state[X] - r.initial_state[X];
+    let real_time_factor = if r.wall_time_s > 0.0 {
+        r.final_time_s / r.wall_time_s
+    } else {
+        f64::INFINITY
+    };
+    let failure = match &r.stop {
+        StopReason::Failure(f) => json!({
+            "time_s": f.time_s,
+            "state": f.state,
+            "message": f.message,
+        }),
+        _ => Value::Null,
+    };
+    let max_speed = r
+        .series
+        .column("v_mps")
+        .map(|c| c.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    json!({
+        "locodyn_version": crate::VERSION,
+        "scenario": sc.name,
+        "stop_reason": r.stop.name(),
+        "failure": failure,
+        "final_time_s": r.final_time_s,
+        "final_speed_mps": r.final_state[V],
+        "final_position_m": r.final_state[X],
+        "distance_m": distance,
+        "max_speed_mps": max_speed,
+        "energy_balance_rel_error": l.balance_rel_error,
+        "energy_ledger": {
+            "traction_work_j": l.traction_work_j,
+            "resistance_dissipation_j": l.resistance_dissipation_j,
+            "curve_resistance_dissipation_j": l.curve_resistance_dissipation_j,
+            "gravity_work_j": l.gravity_work_j,
+            "kinetic_energy_change_j": l.kinetic_energy_change_j,
+            "potential_energy_change_j": l.potential_energy_change_j,
+            "residual_j": l.residual_j,
+            "gravity_work_plus_potential_change_j": l.gravity_consistency_j,
+        },
+        "steps": r.stats.steps,
+        "rejected_steps": r.stats.rejected_steps,
+        "rhs_evaluations": r.stats.rhs_evaluations,
+        "jacobian_vector_products": r.stats.jacobian_vector_products,
+        "linear_solver_setups": r.stats.linear_solver_setups,
+        "solver_restarts": r.stats.restarts,
+        "wall_time_s": r.wall_time_s,
+        "real_time_factor": real_time_factor,
+        "solver": {
+            "method": sc.solver.method.name(),
+            "rtol": sc.solver.rtol,
+            "atol": sc.solver.atol,
+            "initial_step_s": sc.solver.initial_step_s,
+            "max_steps": sc.solver.max_steps,
+            "initialisation": format!("{:?}", sc.solver.initialisation).to_lowercase(),
+        },
+        "output_interval_s": sc.output.interval_s,
+        "samples": r.series.len(),
+        "train": {
+            "vehicles": sc.train.vehicles.len(),
+            "mass_kg": sc.train.vehicles.iter().map(|v| v.mass_kg).sum::<f64>(),
+            "length_m": sc.train.vehicles.iter().map(|v| v.length_m).sum::<f64>(),
+        },
+        "controller_transitions": r.transitions.iter()
+            .map(|t| json!([t.time_s, t.controller, t.from, t.to]))
+            .collect::<Vec<_>>(),
+        "controller_states": r.controller_states.iter()
+            .map(|(n, s)| (n.clone(), json!(s)))
+            .collect::<serde_json::Map<String, Value>>(),
+    })
+}

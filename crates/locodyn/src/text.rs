@@ -1,0 +1,51 @@
+//! Small text helpers shared by the parsers: edit distance and nearest-name suggestions.
+
+/// Levenshtein distance between two strings, counted in characters.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    let mut cur = vec![0; b.len() + 1];
+    for (i, ca) in a.chars().enumerate() {
+        cur[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    prev[b.len()]
+}
+
+/// The candidate closest to `word`, if it is within `max(slack, len/3)` edits.
+pub fn nearest<'a, I>(word: &str, candidates: I, slack: usize) -> Option<&'a str>
+where
+    I: IntoIterator<Item = &'a str>,
+{
+    let limit = slack.max(word.chars().count() / 3);
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(&word.to_lowercase(), &c.to_lowercase()), c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distances() {
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(edit_distance("mass", "mass"), 0);
+    }
+
+    #[test]
+    fn suggestions() {
+        let keys = ["mass", "length", "rotating_mass_factor"];
+        assert_eq!(nearest("mas", keys, 2), Some("mass"));
+        assert_eq!(nearest("lenght", keys, 2), Some("length"));
+        assert_eq!(nearest("zzzzzz", keys, 2), None);
+    }
+}

@@ -1,0 +1,219 @@
+//! The point-mass train (Lomonossoff's equation of motion):
+//!
+//! ```text
+//! M_e dv/dt = F_T − Σ_i [ m_i g (H(x_f,i) − H(x_r,i))/l_i + σ(v) (R_i(|v|) + R_s,i(|v|) + m_i g w̄_c,i) ]
+//! dx/dt     = v
+//! ```
+//!
+//! M_e = Σ (m_i + m_rot,i) is the effective (inertial) mass with the rotating masses, F_T the
+//! tractive force at the wheel rims, H the track elevation (so the gravity term is the exact mean
+//! of m g sin α over each vehicle's length), R_i the running resistance, R_s,i the starting
+//! resistance and w̄_c,i the mean specific curve resistance over vehicle i. The vehicles are rigid
+//! in the train: vehicle i's front is at x − offset_i, x being the front of the train.
+//!
+//! σ(v) = tanh(v/v_0) turns the resistance magnitudes into a force against the motion that is
+//! continuous through standstill: with v_0 of a centimetre per second, a train held by less than
+//! its breakaway resistance creeps at v = v_0 atanh(F/R), a few mm/s, instead of the set-valued
+//! static friction, and the right-hand side stays Lipschitz for the implicit solvers.
+
+use crate::real::{min, Real};
+use crate::resistance::{Resistance, StartingResistance};
+use crate::track::{CurveResistance, Track};
+
+/// Tractive-effort envelope of a traction unit at the wheel rims.
+///
+/// F_max(v) = min(F_start, P/|v|), reduced linearly to zero over the last
+/// [`TractionCharacteristic::SPEED_LIMIT_BAND_MPS`] below the maximum speed. The command (throttle
+/// u in [0, 1]) scales it; with a response time τ > 0 the force follows u F_max(v) through a
+/// first-order lag, dF/dt = (u F_max(v) − F)/τ.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TractionCharacteristic {
+    pub max_force_n: f64,
+    /// Power at the wheel rims; infinite for a pure force limit.
+    pub power_w: f64,
+    pub max_speed_mps: f64,
+    pub response_time_s: f64,
+}
+
+impl TractionCharacteristic {
+    /// Width of the band below the maximum speed over which the force falls to zero [m/s].
+    pub const SPEED_LIMIT_BAND_MPS: f64 = 0.5;
+
+    /// Available tractive force [N] at speed v [m/s].
+    #[inline]
+    pub fn available<S: Real>(&self, v: S) -> S {
+        let speed = v.abs();
+        let mut f = S::from(self.max_force_n);
+        if self.power_w.is_finite() && speed.re() * self.max_force_n > self.power_w {
+            f = min(f, S::from(self.power_w) / speed);
+        }
+        let band = Self::SPEED_LIMIT_BAND_MPS;
+        let start = self.max_speed_mps - band;
+        if speed.re() >= self.max_speed_mps {
+            S::zero()
+        } else if speed.re() > start {
+            f * (-(speed - start) / band + 1.0)
+        } else {
+            f
+        }
+    }
+}
+
+/// One vehicle of the train as the dynamics see it, all in SI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vehicle {
+    /// The vehicle type's name in the scenario.
+    pub kind: String,
+    pub mass_kg: f64,
+    /// Equivalent mass of the rotating parts (wheelsets, drives) [kg].
+    pub rotating_mass_kg: f64,
+    pub length_m: f64,
+    pub resistance: Resistance,
+    pub starting_resistance: Option<StartingResistance>,
+    pub traction: Option<TractionCharacteristic>,
+}
+
+/// The forces on the train at one instant, for the right-hand side and the recorder.
+#[derive(Clone, Copy, Debug)]
+pub struct TrainForces<S> {
+    /// Tractive force at the wheel rims [N].
+    pub traction: S,
+    /// Running and starting resistance against the motion [N] (signed with the motion).
+    pub resistance: S,
+    /// Curve resistance against the motion [N].
+    pub curve_resistance: S,
+    /// Gravity component along the track [N], positive when it pulls backwards (uphill).
+    pub gravity: S,
+}
+
+impl<S: Real> TrainForces<S> {
+    /// The net force accelerating the train [N].
+    #[inline]
+    pub fn net(&self) -> S {
+        self.traction - self.resistance - self.curve_resistance - self.gravity
+    }
+}
+
+/// The point-mass train on its line.
+#[derive(Clone, Debug)]
+pub struct PointMassTrain {
+    pub vehicles: Vec<Vehicle>,
+    /// Distance of each vehicle's front behind the train's front [m].
+    pub offsets_m: Vec<f64>,
+    pub total_mass_kg: f64,
+    pub effective_mass_kg: f64,
+    pub length_m: f64,
+    pub g: f64,
+    pub track: Track,
+    pub curve_resistance: CurveResistance,
+    /// Speed scale v_0 of the standstill regularisation σ(v) = tanh(v/v_0) [m/s].
+    pub standstill_speed_mps: f64,
+}
+
+impl PointMassTrain {
+    pub fn new(
+        vehicles: Vec<Vehicle>,
+        g: f64,
+        track: Track,
+        curve_resistance: CurveResistance,
+        standstill_speed_mps: f64,
+    ) -> PointMassTrain {
+        let mut offsets_m = Vec::with_capacity(vehicles.len());
+        let mut off = 0.0;
+        for v in &vehicles {
+            offsets_m.push(off);
+            off += v.length_m;
+        }
+        PointMassTrain {
+            total_mass_kg: vehicles.iter().map(|v| v.mass_kg).sum(),
+            effective_mass_kg: vehicles
+                .iter()
+                .map(|v| v.mass_kg + v.rotating_mass_kg)
+                .sum(),
+            length_m: off,
+            offsets_m,
+            vehicles,
+            g,
+            track,
+            curve_resistance,
+            standstill_speed_mps,
+        }
+    }
+
+    /// Indices of the vehicles with traction, front first.
+    pub fn traction_units(&self) -> impl Iterator<Item = (usize, &TractionCharacteristic)> {
+        self.vehicles
+            .iter()
+            .enumerate()
+            .filter_map(|(i, v)| v.traction.as_ref().map(|t| (i, t)))
+    }
+
+    /// The forces at front position x and speed v, with the given total tractive force.
+    #[inline]
+    pub fn forces<S: Real>(&self, x: S, v: S, traction: S) -> TrainForces<S> {
+        let g = self.g;
+        let speed = v.abs();
+        let sigma = (v / self.standstill_speed_mps).tanh();
+        let mut gravity = S::zero();
+        let mut resistance = S::zero();
+        let mut curve_specific_weight = 0.0;
+        for (veh, off) in self.vehicles.iter().zip(&self.offsets_m) {
+            let front = x - *off;
+            let rear = front - veh.length_m;
+            gravity += (self.track.elevation(front) - self.track.elevation(rear))
+                * (veh.mass_kg * g / veh.length_m);
+            let mut r = veh.resistance.force(speed, g);
+            if let Some(s) = &veh.starting_resistance {
+                r += s.force(speed, veh.mass_kg, g);
+            }
+            resistance += r;
+            curve_specific_weight +=
+                self.curve_resistance.mean(front.re(), veh.length_m) * veh.mass_kg * g;
+        }
+        TrainForces {
+            traction,
+            resistance: resistance * sigma,
+            // The curve resistance depends on x only through the curvature, whose derivative
+            // along the track is not carried into the Jacobian (it is tiny against the others).
+            curve_resistance: sigma * curve_specific_weight,
+            gravity,
+        }
+    }
+
+    /// Potential energy m g × mean elevation, summed over the vehicles [J].
+    pub fn potential_energy(&self, x: f64) -> f64 {
+        self.vehicles
+            .iter()
+            .zip(&self.offsets_m)
+            .map(|(veh, off)| {
+                veh.mass_kg * self.g * self.track.mean_elevation(x - off, veh.length_m)
+            })
+            .sum()
+    }
+
+    /// Kinetic energy including the rotating masses [J].
+    pub fn kinetic_energy(&self, v: f64) -> f64 {
+        0.5 * self.effective_mass_kg * v * v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn traction_envelope() {
+        let t = TractionCharacteristic {
+            max_force_n: 300e3,
+            power_w: 3e6,
+            max_speed_mps: 30.0,
+            response_time_s: 0.0,
+        };
+        assert_eq!(t.available(0.0), 300e3);
+        assert_eq!(t.available(5.0), 300e3);
+        assert!((t.available(20.0) - 150e3).abs() < 1e-9);
+        assert!((t.available(-20.0) - 150e3).abs() < 1e-9);
+        assert!((t.available(29.75) - 0.5 * 3e6 / 29.75).abs() < 1e-6);
+        assert_eq!(t.available(31.0), 0.0);
+    }
+}
