@@ -42,6 +42,16 @@ pub fn load(
     text: &str,
     overrides: Vec<Override>,
 ) -> Result<(Scenario, ScenarioSource), Vec<ScenarioError>> {
+    if !overrides.is_empty() {
+        let schema = json_schema();
+        let errors: Vec<ScenarioError> = overrides
+            .iter()
+            .filter_map(|o| check_override_path(&schema, o).err())
+            .collect();
+        if !errors.is_empty() {
+            return Err(errors);
+        }
+    }
     let source = ScenarioSource::new(name, text, overrides).map_err(|e| {
         vec![ScenarioError {
             origin: e.origin,
@@ -60,6 +70,91 @@ pub fn load(
         Some(s) if errors.is_empty() => Ok((s, source)),
         _ => Err(errors),
     }
+}
+
+/// Checks that an override's key path exists in the format, suggesting the nearest key.
+fn check_override_path(schema: &serde_json::Value, o: &Override) -> Result<(), ScenarioError> {
+    use serde_json::Value;
+    let resolve = |start: &Value| -> Vec<Value> {
+        // Follow $ref and spread anyOf, so that Option<T> and references reduce to their types.
+        let mut out = Vec::new();
+        let mut stack = vec![start.clone()];
+        while let Some(node) = stack.pop() {
+            let v = &node;
+            if let Some(r) = v.get("$ref").and_then(|r| r.as_str()) {
+                let name = r.trim_start_matches("#/$defs/");
+                if let Some(d) = schema["$defs"].get(name) {
+                    stack.push(d.clone());
+                }
+            } else if let Some(list) = v.get("anyOf").and_then(|a| a.as_array()) {
+                stack.extend(list.iter().cloned());
+            } else {
+                out.push(v.clone());
+            }
+        }
+        out
+    };
+    let mut nodes = vec![schema.clone()];
+    let mut walked = Vec::new();
+    for seg in &o.path {
+        let mut next = Vec::new();
+        let mut keys: Vec<String> = Vec::new();
+        for node in nodes.iter().flat_map(|n| resolve(n)) {
+            match seg {
+                source::PathSeg::Key(k) => {
+                    if let Some(p) = node.get("properties").and_then(|p| p.as_object()) {
+                        keys.extend(p.keys().cloned());
+                        if let Some(child) = p.get(k) {
+                            next.push(child.clone());
+                        }
+                    }
+                    if let Some(ap) = node.get("additionalProperties").filter(|a| a.is_object()) {
+                        next.push(ap.clone());
+                    }
+                }
+                source::PathSeg::Index(_) => {
+                    if let Some(items) = node.get("items") {
+                        next.push(items.clone());
+                    }
+                }
+            }
+        }
+        if next.is_empty() {
+            let at = source::format_path(&walked);
+            let (message, help) = match seg {
+                source::PathSeg::Key(k) => (
+                    format!(
+                        "unknown key `{k}`{}",
+                        if at.is_empty() {
+                            String::new()
+                        } else {
+                            format!(" in `{at}`")
+                        }
+                    ),
+                    match nearest(k, keys.iter().map(|s| s.as_str()), 2) {
+                        Some(n) => Some(format!(
+                            "did you mean `{n}`? valid keys here: {}",
+                            keys.join(", ")
+                        )),
+                        None if keys.is_empty() => Some(format!("`{at}` is a value, not a table")),
+                        None => Some(format!("valid keys here: {}", keys.join(", "))),
+                    },
+                ),
+                source::PathSeg::Index(i) => (
+                    format!("`{at}` is not an array, so `[{i}]` cannot index it"),
+                    None,
+                ),
+            };
+            return Err(ScenarioError {
+                origin: Origin::CommandLine { arg: o.arg.clone() },
+                message,
+                help,
+            });
+        }
+        walked.push(seg.clone());
+        nodes = next;
+    }
+    Ok(())
 }
 
 /// Turns a deserialisation error into a located message, suggesting the nearest key.

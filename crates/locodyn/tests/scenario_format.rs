@@ -1,0 +1,272 @@
+//! The scenario format: errors with locations, overrides, parameters, and hostile input.
+
+use locodyn::scenario::{self, Origin, Override, ScenarioError};
+use proptest::prelude::*;
+
+const BASE: &str = r#"
+[parameters]
+wagon_mass = "84 t"
+
+[vehicles.loco]
+mass = "120 t"
+length = "20 m"
+traction = { max_force = "300 kN", power = "2.2 MW" }
+
+[vehicles.wagon]
+mass = "$wagon_mass"
+length = "12 m"
+resistance = { model = "strahl", f0 = "1.4 permille", f2 = "3.9 permille" }
+
+[train]
+consist = ["loco", "10 * wagon"]
+
+[track]
+gradients = [
+  { from = "0 m", value = "0 permille" },
+  { from = "1 km", value = "6 permille" },
+]
+
+[stop]
+time = "100 s"
+"#;
+
+fn load(text: &str, set: &[&str]) -> Result<locodyn::scenario::Scenario, Vec<ScenarioError>> {
+    let o = set.iter().map(|s| Override::parse(s).unwrap()).collect();
+    scenario::load("base.toml", text, o).map(|(s, _)| s)
+}
+
+fn single_error(text: &str, set: &[&str]) -> ScenarioError {
+    let mut e = load(text, set).expect_err("must fail");
+    assert_eq!(e.len(), 1, "{e:?}");
+    e.remove(0)
+}
+
+fn line_col(e: &ScenarioError) -> (usize, usize) {
+    match &e.origin {
+        Origin::File { line, column, .. } => (*line, *column),
+        other => panic!("expected a file location, got {other:?}"),
+    }
+}
+
+#[test]
+fn the_base_scenario_is_valid() {
+    let sc = load(BASE, &[]).unwrap();
+    assert_eq!(sc.train.vehicles.len(), 11);
+    assert_eq!(sc.train.vehicles[1].mass_kg, 84e3);
+    assert!((sc.track.gradient(1500.0) - 0.006).abs() < 1e-15);
+    assert_eq!(sc.constants.g, 9.81);
+}
+
+#[test]
+fn unknown_keys_name_the_nearest_valid_key() {
+    let text = BASE.replace("length = \"20 m\"", "lenght = \"20 m\"");
+    let e = single_error(&text, &[]);
+    assert_eq!(e.message, "unknown key `lenght`");
+    assert!(e.help.as_deref().unwrap().contains("did you mean `length`"));
+    assert_eq!(line_col(&e), (7, 1));
+}
+
+#[test]
+fn wrong_dimensions_name_the_expected_unit_and_place() {
+    let text = BASE.replace("mass = \"120 t\"", "mass = \"120 kN\"");
+    let e = single_error(&text, &[]);
+    assert!(e.message.contains("vehicles.loco.mass"), "{}", e.message);
+    assert!(e.message.contains("kg"), "{}", e.message);
+    assert_eq!(line_col(&e), (6, 8));
+}
+
+#[test]
+fn several_errors_are_all_reported() {
+    let text = BASE
+        .replace("mass = \"120 t\"", "mass = \"120 kN\"")
+        .replace("time = \"100 s\"", "time = \"100 m\"")
+        .replace("10 * wagon", "10 * wagn");
+    let e = load(&text, &[]).unwrap_err();
+    assert_eq!(e.len(), 3, "{e:?}");
+    assert!(e
+        .iter()
+        .any(|e| e.help.as_deref() == Some("did you mean `wagon`?")));
+}
+
+#[test]
+fn overrides_change_values_with_units_and_spaces() {
+    let sc = load(
+        BASE,
+        &["vehicles.loco.mass=90 t", "parameters.wagon_mass=60t"],
+    )
+    .unwrap();
+    assert_eq!(sc.train.vehicles[0].mass_kg, 90e3);
+    assert!(sc.train.vehicles[1..].iter().all(|v| v.mass_kg == 60e3));
+    // Array elements by index, into inline tables.
+    let sc = load(BASE, &["track.gradients[1].value=2.7 %"]).unwrap();
+    assert!((sc.track.gradient(2000.0) - 0.027).abs() < 1e-15);
+    // New keys and tables can be created.
+    let sc = load(BASE, &["constants.g=9.80665", "stop.distance=3 km"]).unwrap();
+    assert_eq!(sc.constants.g, 9.80665);
+    assert_eq!(sc.stop.distance_m, Some(3000.0));
+}
+
+#[test]
+fn errors_in_overridden_values_point_at_the_command_line() {
+    let e = single_error(BASE, &["vehicles.loco.mass=5 MN m/rad"]);
+    assert_eq!(
+        e.origin,
+        Origin::CommandLine {
+            arg: "vehicles.loco.mass=5 MN m/rad".into()
+        }
+    );
+    // Other errors still point into the file, at the right line, after an override.
+    let text = BASE.replace("time = \"100 s\"", "time = \"100 m\"");
+    let e = single_error(&text, &["vehicles.loco.mass=90t"]);
+    assert_eq!(line_col(&e).0, 25);
+    // Unknown keys on the command line are caught there, with a suggestion.
+    let e = single_error(BASE, &["vehicles.loco.lenght=20m"]);
+    assert!(matches!(e.origin, Origin::CommandLine { .. }));
+    assert!(e.help.unwrap().starts_with("did you mean `length`?"));
+    // Out-of-range indices are errors, not silent appends.
+    let e = single_error(BASE, &["track.gradients[5].value=1 permille"]);
+    assert!(e.message.contains("out of range"), "{}", e.message);
+}
+
+#[test]
+fn parameters_are_checked_where_they_are_used() {
+    let text = BASE.replace("wagon_mass = \"84 t\"", "wagon_mass = \"84 m\"");
+    let e = single_error(&text, &[]);
+    assert!(e.message.contains("vehicles.wagon.mass"), "{}", e.message);
+    assert_eq!(line_col(&e).0, 3, "points at the parameter's definition");
+    let text = BASE.replace("\"$wagon_mass\"", "\"$wagon_mas\"");
+    let e = single_error(&text, &[]);
+    assert_eq!(e.help.as_deref(), Some("did you mean `$wagon_mass`?"));
+}
+
+#[test]
+fn keys_of_another_resistance_model_are_rejected() {
+    let text = BASE.replace(
+        "f2 = \"3.9 permille\"",
+        "f2 = \"3.9 permille\", a = \"1 kN\"",
+    );
+    let e = single_error(&text, &[]);
+    assert!(
+        e.message.contains("`a` is not used by the strahl"),
+        "{}",
+        e.message
+    );
+}
+
+#[test]
+fn syntax_errors_have_a_location() {
+    let e = single_error("[vehicles.loco\nmass = 1", &[]);
+    assert!(e.message.contains("TOML syntax error"), "{}", e.message);
+    assert_eq!(line_col(&e).0, 1);
+}
+
+#[test]
+fn the_schema_lists_the_top_level_sections() {
+    let s = scenario::json_schema();
+    let props = s["properties"].as_object().unwrap();
+    for key in [
+        "vehicles",
+        "train",
+        "track",
+        "driver",
+        "controllers",
+        "solver",
+        "stop",
+        "output",
+    ] {
+        assert!(props.contains_key(key), "{key}");
+    }
+    assert_eq!(
+        s["required"],
+        serde_json::json!(["vehicles", "train", "stop"])
+    );
+}
+
+#[test]
+fn every_shipped_scenario_is_valid() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            assert!(
+                text.starts_with('#'),
+                "{} needs a comment header",
+                path.display()
+            );
+            if let Err(e) = scenario::load(&path.display().to_string(), &text, vec![]) {
+                panic!("{}: {e:?}", path.display());
+            }
+            n += 1;
+        }
+    }
+    assert!(n >= 2);
+}
+
+fn assert_located(e: &ScenarioError, text: &str) {
+    match &e.origin {
+        Origin::File {
+            line, column, span, ..
+        } => {
+            assert!(*line >= 1 && *column >= 1);
+            assert!(*line <= text.lines().count().max(1) + 1, "{e:?}");
+            assert!(span.start <= text.len(), "{e:?}");
+        }
+        Origin::CommandLine { .. } => {}
+    }
+    assert!(!e.message.is_empty());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    /// Arbitrary text never panics the loader and every error has a location.
+    #[test]
+    fn arbitrary_text_gives_located_errors(text in "\\PC{0,300}") {
+        if let Err(errors) = scenario::load("fuzz.toml", &text, vec![]) {
+            prop_assert!(!errors.is_empty());
+            for e in &errors { assert_located(e, &text); }
+        }
+    }
+
+    /// The base scenario with one span of bytes replaced by hostile fragments.
+    #[test]
+    fn mutated_scenarios_give_located_errors(
+        start in 0usize..BASE.len(),
+        len in 0usize..40,
+        fragment in prop::sample::select(vec![
+            "", "\"", "[", "]]", "= =", "\"1e999 m\"", "\"-5 t\"", "nan", "inf", "\"$\"", "\"$x\"",
+            "{ model = \"davis\" }", "\"5 MN*m/rad\"", "[[vehicles]]", "\u{0}", "é", "\"\\u0000\"",
+            "-9223372036854775808", "1e308", "[train]\nconsist = []", "\"0 * loco\"",
+        ]),
+    ) {
+        let mut s = BASE.to_string();
+        let mut a = start.min(s.len());
+        while !s.is_char_boundary(a) { a -= 1; }
+        let mut b = (a + len).min(s.len());
+        while !s.is_char_boundary(b) { b -= 1; }
+        s.replace_range(a..b, fragment);
+        if let Err(errors) = scenario::load("fuzz.toml", &s, vec![]) {
+            prop_assert!(!errors.is_empty());
+            for e in &errors { assert_located(e, &s); }
+        }
+    }
+
+    /// Arbitrary override arguments are either rejected with a message or applied.
+    #[test]
+    fn arbitrary_overrides_never_panic(path in "[a-z_.\\[\\]0-9]{0,30}", value in "\\PC{0,20}") {
+        let arg = format!("{path}={value}");
+        if let Ok(o) = Override::parse(&arg) {
+            if let Err(errors) = scenario::load("base.toml", BASE, vec![o]) {
+                for e in &errors { assert_located(e, BASE); }
+            }
+        }
+    }
+
+    /// Random unit strings never panic the unit parser.
+    #[test]
+    fn unit_parser_never_panics(text in "[0-9 .eE+\\-]{0,6}[a-zA-Z%‰°/*^() 0-9\\-]{0,16}") {
+        let _ = locodyn::units::parse_quantity(&text);
+    }
+}
