@@ -1,1 +1,52 @@
-fn main() {}
+//! Which diffsol method fits locodyn's problems: each method on a non-stiff case (the default
+//! start, throttle and cruise control at 5 Hz, so a restart every 0.2 s) and on a stiff one
+//! (a traction force lag of 0.1 ms, an eigenvalue of −10⁴ 1/s against train dynamics of
+//! minutes, without the controller's restarts).
+//!
+//! Run: `cargo bench -p locodyn --bench solvers`. The ratios between methods are the result;
+//! absolute times depend on the machine.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use locodyn::scenario::{self, Override, Scenario};
+
+fn case(extra: &[&str]) -> Scenario {
+    let o = extra.iter().map(|s| Override::parse(s).unwrap()).collect();
+    scenario::load("default", locodyn::DEFAULT_SCENARIO, o)
+        .expect("valid")
+        .0
+}
+
+fn solvers(c: &mut Criterion) {
+    let cases: [(&str, Vec<&str>); 2] = [
+        ("default_start", vec![]),
+        (
+            "stiff_traction_lag",
+            vec![
+                "vehicles.loco.traction.response_time=0.1 ms",
+                "controllers={}",
+                "stop.time=300 s",
+            ],
+        ),
+    ];
+    let mut group = c.benchmark_group("solvers");
+    group.sample_size(10);
+    for (name, extra) in &cases {
+        for method in ["esdirk34", "tr_bdf2", "bdf", "tsit45"] {
+            let mut set = extra.clone();
+            let m = format!("solver.method={method}");
+            set.push(&m);
+            let sc = case(&set);
+            group.bench_with_input(BenchmarkId::new(*name, method), &sc, |b, sc| {
+                b.iter(|| {
+                    let r = locodyn::sim::run(sc, &mut |_| {}).expect("runs");
+                    assert!(!matches!(r.stop, locodyn::sim::StopReason::Failure(_)));
+                    r.stats.steps
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, solvers);
+criterion_main!(benches);

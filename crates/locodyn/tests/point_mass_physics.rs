@@ -111,7 +111,9 @@ speed = "40 km/h"
     let x = m / (2.0 * c) * (rr(v0) / rr(v1)).ln() - b / (2.0 * c) * t;
     let dist = r.final_state[0] - r.initial_state[0];
     assert!((dist - x).abs() < 1e-6 * x, "{dist} vs {x}");
-    assert!(r.ledger.balance_rel_error < 1e-8);
+    // The run ends on a speed event; the state there comes from the dense output, whose
+    // interpolation error (not the step error) sets the closure here.
+    assert!(r.ledger.balance_rel_error < 1e-7, "{:?}", r.ledger);
 }
 
 /// A long uniform train meeting a grade: while its front climbs from the foot of the grade

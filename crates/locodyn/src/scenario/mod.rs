@@ -99,7 +99,7 @@ fn check_override_path(schema: &serde_json::Value, o: &Override) -> Result<(), S
     for seg in &o.path {
         let mut next = Vec::new();
         let mut keys: Vec<String> = Vec::new();
-        for node in nodes.iter().flat_map(|n| resolve(n)) {
+        for node in nodes.iter().flat_map(&resolve) {
             match seg {
                 source::PathSeg::Key(k) => {
                     if let Some(p) = node.get("properties").and_then(|p| p.as_object()) {

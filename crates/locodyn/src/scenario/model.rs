@@ -112,16 +112,16 @@ impl ControllerSpec {
 pub enum SolverMethod {
     /// Variable-order BDF (orders 1-5), stiff.
     Bdf,
-    /// TR-BDF2, a second-order L-stable ESDIRK, stiff.
+    /// TR-BDF2, a second-order L-stable ESDIRK, stiff; the default (docs/kernel.md).
     TrBdf2,
-    /// ESDIRK3(4), a third-order L-stable ESDIRK, stiff; the default.
+    /// ESDIRK3(4), a third-order L-stable ESDIRK, stiff.
     Esdirk34,
     /// Tsitouras 5(4), explicit, for non-stiff cases.
     Tsit45,
 }
 
 impl SolverMethod {
-    pub const NAMES: [&'static str; 4] = ["esdirk34", "tr_bdf2", "bdf", "tsit45"];
+    pub const NAMES: [&'static str; 4] = ["tr_bdf2", "esdirk34", "bdf", "tsit45"];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -166,7 +166,7 @@ pub struct SolverSettings {
 impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {
-            method: SolverMethod::Esdirk34,
+            method: SolverMethod::TrBdf2,
             rtol: 1e-6,
             atol: 1e-8,
             initial_step_s: 1e-4,

@@ -233,7 +233,7 @@ pub struct RawController {
 #[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawSolver {
-    /// "esdirk34" (default), "tr_bdf2", "bdf" or "tsit45".
+    /// "tr_bdf2" (default), "esdirk34", "bdf" or "tsit45".
     pub method: Option<SStr>,
     pub rtol: Option<Q>,
     /// Absolute tolerance as a fraction of each state's nominal magnitude.

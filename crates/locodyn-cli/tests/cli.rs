@@ -1,0 +1,156 @@
+//! The `locodyn` binary end to end: outputs, exit codes and messages.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn locodyn() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_locodyn"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("locodyn-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn scenario(name: &str) -> String {
+    format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn run_writes_summary_timeseries_and_resolved_scenario() {
+    let out = temp_dir("default");
+    let o = locodyn()
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("stopped by distance"), "{stdout}");
+
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "final_time_s",
+        "final_speed_mps",
+        "distance_m",
+        "energy_balance_rel_error",
+        "steps",
+        "rhs_evaluations",
+        "wall_time_s",
+        "real_time_factor",
+        "locodyn_version",
+        "solver",
+        "controller_transitions",
+        "energy_ledger",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert!((s["distance_m"].as_f64().unwrap() - 5000.0).abs() < 1e-6);
+    assert!(s["energy_balance_rel_error"].as_f64().unwrap() < 1e-6);
+    assert_eq!(s["solver"]["method"], "tr_bdf2");
+    let tr = s["controller_transitions"].as_array().unwrap();
+    assert!(!tr.is_empty());
+    assert_eq!(tr[0][1], "cruise");
+
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    for col in [
+        "t_s",
+        "x_m",
+        "v_mps",
+        "a_mps2",
+        "gradient_permille",
+        "curvature_1pm",
+        "tractive_force_total_n",
+        "cruise_state",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == col),
+            "{col} missing in {header}"
+        );
+    }
+    let rows = csv.lines().count() - 1;
+    assert_eq!(rows, s["samples"].as_u64().unwrap() as usize);
+    let resolved = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert_eq!(resolved, locodyn::DEFAULT_SCENARIO);
+}
+
+#[test]
+fn overrides_reach_the_run_and_the_resolved_scenario() {
+    let out = temp_dir("override");
+    let o = locodyn()
+        .args(["run", "--quiet"])
+        .arg(scenario("heavy_haul_start.toml"))
+        .args([
+            "--set",
+            "vehicles.wagon.mass=80 t",
+            "--set",
+            "stop.speed=20 km/h",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let resolved = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert!(resolved.contains("mass = \"80 t\""), "{resolved}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["stop_reason"], "speed");
+    assert!((s["final_speed_mps"].as_f64().unwrap() - 20.0 / 3.6).abs() < 1e-9);
+    assert!((s["train"]["mass_kg"].as_f64().unwrap() - (150e3 + 50.0 * 80e3)).abs() < 1e-6);
+}
+
+#[test]
+fn check_reports_file_line_column_and_suggestion() {
+    let dir = temp_dir("check");
+    let file = dir.join("bad.toml");
+    std::fs::write(
+        &file,
+        "[vehicles.loco]\nmass = \"120 t\"\nlenght = \"20 m\"\n[train]\nconsist = [\"loco\"]\n[stop]\ntime = 1\n",
+    )
+    .unwrap();
+    let o = locodyn().arg("check").arg(&file).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.toml:3:1"), "{err}");
+    assert!(err.contains("did you mean `length`"), "{err}");
+
+    let o = locodyn()
+        .arg("check")
+        .arg(scenario("default.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+}
+
+#[test]
+fn a_failed_run_exits_nonzero_and_keeps_its_outputs() {
+    let out = temp_dir("failure");
+    let o = locodyn()
+        .args(["run", "--quiet", "--set", "solver.max_steps=200", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("the run failed at t ="), "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["stop_reason"], "failure");
+    assert!(s["failure"]["time_s"].as_f64().unwrap() > 0.0);
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert!(csv.lines().count() > 10);
+}
+
+#[test]
+fn schema_is_json_with_the_sections() {
+    let o = locodyn().arg("schema").output().unwrap();
+    assert!(o.status.success());
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(s["properties"]["vehicles"].is_object());
+    assert!(s["$defs"]["Quantity"].is_object());
+}
