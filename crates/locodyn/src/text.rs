@@ -16,18 +16,28 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
-/// The candidate closest to `word`, if it is within `max(slack, len/3)` edits.
+/// The candidate closest to `word`, if it is within `max(slack, len/3)` edits; of equally
+/// close candidates the one sharing the longest prefix with `word`.
 pub fn nearest<'a, I>(word: &str, candidates: I, slack: usize) -> Option<&'a str>
 where
     I: IntoIterator<Item = &'a str>,
 {
     let limit = slack.max(word.chars().count() / 3);
+    let w = word.to_lowercase();
     candidates
         .into_iter()
-        .map(|c| (edit_distance(&word.to_lowercase(), &c.to_lowercase()), c))
-        .filter(|(d, _)| *d <= limit)
-        .min_by_key(|(d, _)| *d)
-        .map(|(_, c)| c)
+        .map(|c| {
+            let lc = c.to_lowercase();
+            let prefix = w
+                .chars()
+                .zip(lc.chars())
+                .take_while(|(a, b)| a == b)
+                .count();
+            (edit_distance(&w, &lc), usize::MAX - prefix, c)
+        })
+        .filter(|(d, _, _)| *d <= limit)
+        .min_by_key(|(d, p, _)| (*d, *p))
+        .map(|(_, _, c)| c)
 }
 
 #[cfg(test)]
@@ -47,5 +57,7 @@ mod tests {
         assert_eq!(nearest("mas", keys, 2), Some("mass"));
         assert_eq!(nearest("lenght", keys, 2), Some("length"));
         assert_eq!(nearest("zzzzzz", keys, 2), None);
+        // Ties go to the longer common prefix.
+        assert_eq!(nearest("v_kmh", ["x_m", "v_mps"], 3), Some("v_mps"));
     }
 }

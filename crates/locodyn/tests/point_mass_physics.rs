@@ -320,3 +320,56 @@ fn a_failing_run_keeps_what_it_recorded() {
     assert!(t.len() > 10);
     assert!(*t.last().unwrap() <= r.final_time_s + 1e-9);
 }
+
+/// Controller outputs are held between samples (zero-order hold), change only at the sample
+/// instants, and the sample at t_k already carries the update of t_k.
+#[test]
+fn controller_outputs_are_held_between_samples() {
+    let (sc, _) = scenario::load(
+        "default",
+        locodyn::DEFAULT_SCENARIO,
+        vec![
+            Override::parse("output.interval=0.05 s").unwrap(),
+            Override::parse("controllers.cruise.sample_period=0.5 s").unwrap(),
+            Override::parse("stop.time=400 s").unwrap(),
+        ],
+    )
+    .unwrap();
+    let r = run(&sc);
+    let t = r.series.column("t_s").unwrap();
+    let u = r.series.column("cruise_throttle_limit").unwrap();
+    let mut changes = 0;
+    for i in 1..t.len() {
+        if u[i] != u[i - 1] {
+            changes += 1;
+            let k = (t[i] / 0.5).round();
+            assert!(
+                (t[i] - 0.5 * k).abs() < 1e-9,
+                "change at t = {} off the sample grid",
+                t[i]
+            );
+        }
+    }
+    assert!(changes > 20, "the controller regulates: {changes} changes");
+}
+
+#[test]
+fn signals_can_be_selected_and_unknown_ones_are_located_errors() {
+    let (sc, _) = scenario::load(
+        "default",
+        locodyn::DEFAULT_SCENARIO,
+        vec![Override::parse("output.signals=[\"v_mps\", \"cruise_state\"]").unwrap()],
+    )
+    .unwrap();
+    let r = run(&sc);
+    assert_eq!(r.series.names, ["t_s", "v_mps", "cruise_state"]);
+    let (sc, _) = scenario::load(
+        "default",
+        locodyn::DEFAULT_SCENARIO,
+        vec![Override::parse("output.signals=[\"v_kmh\"]").unwrap()],
+    )
+    .unwrap();
+    let e = sim::run(&sc, &mut |_| {}).unwrap_err();
+    assert!(e.0.contains("command line"), "{e}");
+    assert!(e.0.contains("did you mean `v_mps`"), "{e}");
+}

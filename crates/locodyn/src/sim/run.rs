@@ -21,7 +21,7 @@ use super::controller::{Measurements, SpeedController, Transition};
 use super::ledger::EnergyLedger;
 use super::steady::{self, SteadyUnknown};
 use super::system::{Inputs, System, BASE_SIGNALS, V, X};
-use crate::scenario::{ControllerSpec, Initialisation, Scenario, SolverMethod};
+use crate::scenario::{ControllerSpec, Initialisation, Located, Scenario, SolverMethod};
 
 type M = NalgebraMat<f64>;
 type LS = NalgebraLU<f64>;
@@ -211,7 +211,7 @@ struct Recorder {
 impl Recorder {
     fn new(
         all_names: Vec<String>,
-        wanted: Option<&[String]>,
+        wanted: Option<&[Located<String>]>,
         interval: f64,
         capacity: usize,
     ) -> Result<Recorder, SetupError> {
@@ -219,7 +219,8 @@ impl Recorder {
             None => (0..all_names.len()).collect(),
             Some(list) => {
                 let mut idx = vec![0]; // t_s always first
-                for w in list {
+                for located in list {
+                    let w = &located.value;
                     match all_names.iter().position(|n| n == w) {
                         Some(0) => {}
                         Some(i) => idx.push(i),
@@ -229,7 +230,8 @@ impl Recorder {
                                     .map(|s| format!(" (did you mean `{s}`?)"))
                                     .unwrap_or_default();
                             return Err(SetupError(format!(
-                                "output.signals: unknown signal `{w}`{help}; available: {}",
+                                "{}: output.signals: unknown signal `{w}`{help}; available: {}",
+                                located.origin,
                                 all_names.join(", ")
                             )));
                         }
@@ -300,13 +302,13 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
 
     let mut all_names: Vec<String> = BASE_SIGNALS.iter().map(|s| s.to_string()).collect();
     all_names.extend(controllers.signal_names());
-    let wanted: Option<Vec<String>> = sc
-        .output
-        .signals
-        .as_ref()
-        .map(|l| l.iter().map(|s| s.value.clone()).collect());
     let capacity = ((sc.stop.time_s / sc.output.interval_s) as usize + 2).min(1 << 24);
-    let mut recorder = Recorder::new(all_names, wanted.as_deref(), sc.output.interval_s, capacity)?;
+    let mut recorder = Recorder::new(
+        all_names,
+        sc.output.signals.as_deref(),
+        sc.output.interval_s,
+        capacity,
+    )?;
 
     let clock = Instant::now();
     let mut transitions = Vec::new();
