@@ -396,43 +396,24 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
             inputs: &inputs,
             rhs_count: &rhs_count,
         };
+        let mut book = Book {
+            controllers: &mut controllers,
+            recorder: &mut recorder,
+            transitions: &mut transitions,
+        };
         let r = match sc.solver.method {
-            SolverMethod::Bdf => problem.bdf::<LS>().map(|mut s| {
-                ctx.drive(
-                    &mut s,
-                    &mut controllers,
-                    &mut recorder,
-                    &mut transitions,
-                    progress,
-                )
-            }),
-            SolverMethod::TrBdf2 => problem.tr_bdf2::<LS>().map(|mut s| {
-                ctx.drive(
-                    &mut s,
-                    &mut controllers,
-                    &mut recorder,
-                    &mut transitions,
-                    progress,
-                )
-            }),
-            SolverMethod::Esdirk34 => problem.esdirk34::<LS>().map(|mut s| {
-                ctx.drive(
-                    &mut s,
-                    &mut controllers,
-                    &mut recorder,
-                    &mut transitions,
-                    progress,
-                )
-            }),
-            SolverMethod::Tsit45 => problem.tsit45().map(|mut s| {
-                ctx.drive(
-                    &mut s,
-                    &mut controllers,
-                    &mut recorder,
-                    &mut transitions,
-                    progress,
-                )
-            }),
+            SolverMethod::Bdf => problem
+                .bdf::<LS>()
+                .map(|mut s| ctx.drive(&mut s, &mut book, progress)),
+            SolverMethod::TrBdf2 => problem
+                .tr_bdf2::<LS>()
+                .map(|mut s| ctx.drive(&mut s, &mut book, progress)),
+            SolverMethod::Esdirk34 => problem
+                .esdirk34::<LS>()
+                .map(|mut s| ctx.drive(&mut s, &mut book, progress)),
+            SolverMethod::Tsit45 => problem
+                .tsit45()
+                .map(|mut s| ctx.drive(&mut s, &mut book, progress)),
         };
         r.map_err(|e| SetupError(format!("cannot start the solver: {e}")))?
     };
@@ -473,6 +454,13 @@ struct Outcome {
     stats: SolverStats,
 }
 
+/// The mutable bookkeeping of the loop: controllers, recorder and transition log.
+struct Book<'a> {
+    controllers: &'a mut Controllers,
+    recorder: &'a mut Recorder,
+    transitions: &'a mut Vec<Transition>,
+}
+
 struct Loop<'a> {
     system: &'a System,
     stop_time: f64,
@@ -485,15 +473,18 @@ impl Loop<'_> {
     fn drive<'p, Eqn, S>(
         &self,
         solver: &mut S,
-        controllers: &mut Controllers,
-        rec: &mut Recorder,
-        log: &mut Vec<Transition>,
+        book: &mut Book,
         progress: &mut dyn FnMut(f64),
     ) -> Outcome
     where
         Eqn: OdeEquations<T = f64, V = NalgebraVec<f64>> + 'p,
         S: OdeSolverMethod<'p, Eqn>,
     {
+        let (controllers, rec, log) = (
+            &mut *book.controllers,
+            &mut *book.recorder,
+            &mut *book.transitions,
+        );
         let n = self.system.len();
         let ctx = *solver.state().y.context();
         let mut buf = NalgebraVec::<f64>::zeros(n, ctx);
