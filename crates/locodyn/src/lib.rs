@@ -5,6 +5,7 @@
 //! units; [`sim::run`] assembles the models into one ODE system and integrates it;
 //! [`summary::Summary`] collects the figures a run reports.
 
+pub mod contact;
 pub mod real;
 pub mod resistance;
 pub mod scenario;
