@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+mod adhesion;
+
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use locodyn::scenario::{self, Origin, Override, Scenario, ScenarioError, ScenarioSource};
@@ -54,6 +56,8 @@ enum Command {
     },
     /// Print the JSON Schema of the scenario format.
     Schema,
+    /// Evaluate a wheel-rail adhesion law: Polach's creep-force curve or an empirical mu(V).
+    Adhesion(adhesion::AdhesionArgs),
 }
 
 fn main() -> ExitCode {
@@ -69,6 +73,13 @@ fn main() -> ExitCode {
             scenario,
             overrides,
         } => cmd_check(&scenario, &overrides.set),
+        Command::Adhesion(args) => match adhesion::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(1)
+            }
+        },
         Command::Schema => {
             println!(
                 "{}",

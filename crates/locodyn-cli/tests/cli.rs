@@ -154,3 +154,74 @@ fn schema_is_json_with_the_sections() {
     assert!(s["properties"]["vehicles"].is_object());
     assert!(s["$defs"]["Quantity"].is_object());
 }
+
+#[test]
+fn adhesion_json_reproduces_the_polach_reference_table() {
+    let o = locodyn()
+        .args([
+            "adhesion",
+            "--json",
+            "--a",
+            "6.304 mm",
+            "--b",
+            "12.61 mm",
+            "--shear-modulus",
+            "82 GPa",
+            "--poisson",
+            "0.28",
+            "--wheel-load",
+            "106.7 kN",
+            "--speed",
+            "100 km/h",
+            "--preset",
+            "wet",
+            "--creep",
+            "0.001,0.05",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let pts = j.as_array().unwrap();
+    assert_eq!(pts.len(), 2);
+    for key in [
+        "creep",
+        "slip_velocity_mps",
+        "force_n",
+        "mu",
+        "force_over_load",
+    ] {
+        assert!(pts[0].get(key).is_some(), "{key}");
+    }
+    // Reference §1.5, wet set at 100 km/h: 0.0445 at s = 0.001, 0.2263 at s = 0.05.
+    assert!((pts[0]["force_over_load"].as_f64().unwrap() - 0.0445).abs() < 1.5e-4);
+    assert!((pts[1]["force_over_load"].as_f64().unwrap() - 0.2263).abs() < 1.5e-4);
+    // The patch from the Hertz geometry instead (Eurosprinter: 625 mm wheel, B = 0.2814 /m).
+    let o = locodyn()
+        .args([
+            "adhesion",
+            "--json",
+            "--rolling-radius",
+            "625 mm",
+            "--rail-radius",
+            "1.7768 m",
+            "--shear-modulus",
+            "82 GPa",
+            "--poisson",
+            "0.28",
+            "--wheel-load",
+            "106.7 kN",
+            "--slip-velocity",
+            "0.1 m/s",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Bad units are errors with the flag named.
+    let o = locodyn()
+        .args(["adhesion", "--wheel-load", "105 km"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--wheel-load"));
+}

@@ -1,0 +1,245 @@
+//! `locodyn adhesion`: evaluate a contact law for a user, as a table or JSON.
+
+use clap::Args;
+use locodyn::contact::{
+    self, AdhesionLaw, ContactGeometry, HertzContact, KalkerCoefficients, Material, PatchStiffness,
+    Polach, PolachParameters,
+};
+use locodyn::units::{parse_quantity, Expect};
+use serde_json::json;
+
+#[derive(Args)]
+pub struct AdhesionArgs {
+    /// polach, curtius-kniffler, kother, nouvion, hyperbolic, tbt-ss, tbt-df4
+    #[arg(long, default_value = "polach")]
+    model: String,
+    /// Polach parameter set: dry or wet (single parameters below override it).
+    #[arg(long, default_value = "dry")]
+    preset: String,
+    #[arg(long)]
+    mu0: Option<String>,
+    /// Polach's A = mu_inf/mu0.
+    #[arg(long)]
+    a_ratio: Option<String>,
+    /// Polach's B, e.g. "0.6 s/m".
+    #[arg(long = "b-decay")]
+    b_decay: Option<String>,
+    #[arg(long)]
+    k_a: Option<String>,
+    #[arg(long)]
+    k_s: Option<String>,
+    /// Wheel load, e.g. "105 kN".
+    #[arg(long, default_value = "105 kN")]
+    wheel_load: String,
+    /// Semi-axis in the rolling direction, e.g. "6 mm" (or give the Hertz geometry).
+    #[arg(long)]
+    a: Option<String>,
+    /// Lateral semi-axis.
+    #[arg(long)]
+    b: Option<String>,
+    /// Hertz geometry: wheel rolling radius.
+    #[arg(long)]
+    rolling_radius: Option<String>,
+    /// Hertz geometry: wheel transverse profile radius (omit for a conical tread).
+    #[arg(long)]
+    transverse_radius: Option<String>,
+    /// Hertz geometry: rail head radius.
+    #[arg(long)]
+    rail_radius: Option<String>,
+    #[arg(long, default_value = "80 GPa")]
+    shear_modulus: String,
+    #[arg(long, default_value = "0.28")]
+    poisson: String,
+    /// Speeds, comma-separated, e.g. "36 km/h, 100 km/h".
+    #[arg(long, default_value = "60 km/h")]
+    speed: String,
+    /// Creeps, comma-separated (default: a logarithmic sweep 1e-4 ... 0.3).
+    #[arg(long)]
+    creep: Option<String>,
+    /// Slip velocities, comma-separated, e.g. "0.1 m/s, 1 m/s".
+    #[arg(long)]
+    slip_velocity: Option<String>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Polach's coefficient of a hyperbolic law mu0/(1 + k V), per km/h.
+    #[arg(long, default_value = "0.0")]
+    k_per_kmh: f64,
+}
+
+fn quantity(name: &str, text: &str, e: Expect) -> Result<f64, String> {
+    parse_quantity(text)
+        .and_then(|q| e.check(q))
+        .map_err(|err| format!("--{name} {text:?}: {err}"))
+}
+
+fn list(name: &str, text: &str, e: Expect) -> Result<Vec<f64>, String> {
+    text.split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| quantity(name, s.trim(), e))
+        .collect()
+}
+
+pub fn run(a: &AdhesionArgs) -> Result<(), String> {
+    let speeds = list("speed", &a.speed, Expect::SPEED)?;
+    let empirical = match a.model.as_str() {
+        "polach" => None,
+        "curtius-kniffler" => Some(AdhesionLaw::CurtiusKniffler),
+        "kother" => Some(AdhesionLaw::Kother),
+        "nouvion" => Some(AdhesionLaw::Nouvion {
+            mu0: a.mu0.as_deref().map_or(Ok(0.33), |t| quantity("mu0", t, Expect::RATIO))?,
+        }),
+        "hyperbolic" => Some(AdhesionLaw::Hyperbolic {
+            mu0: a.mu0.as_deref().map_or(Ok(0.33), |t| quantity("mu0", t, Expect::RATIO))?,
+            k_per_kmh: a.k_per_kmh,
+        }),
+        "tbt-ss" => Some(AdhesionLaw::TbtSs),
+        "tbt-df4" => Some(AdhesionLaw::TbtDf4),
+        other => {
+            return Err(format!(
+                "--model {other}: unknown; one of polach, curtius-kniffler, kother, nouvion, hyperbolic, tbt-ss, tbt-df4"
+            ))
+        }
+    };
+    let q = quantity("wheel-load", &a.wheel_load, Expect::FORCE)?;
+    if let Some(law) = empirical {
+        let rows: Vec<_> = speeds
+            .iter()
+            .map(|&v| (v, law.mu(v), law.mu(v) * q))
+            .collect();
+        if a.json {
+            let j: Vec<_> = rows
+                .iter()
+                .map(|(v, mu, f)| json!({"speed_mps": v, "mu": mu, "force_n": f, "force_over_load": mu}))
+                .collect();
+            println!("{}", serde_json::to_string_pretty(&j).expect("json"));
+        } else {
+            println!("{:>12} {:>10} {:>14}", "speed_km/h", "mu", "force_kN");
+            for (v, mu, f) in rows {
+                println!("{:>12.2} {:>10.5} {:>14.3}", v * 3.6, mu, f / 1e3);
+            }
+        }
+        return Ok(());
+    }
+    let mut params = match a.preset.as_str() {
+        "dry" => PolachParameters::DRY,
+        "wet" => PolachParameters::WET,
+        other => return Err(format!("--preset {other}: unknown; dry or wet")),
+    };
+    if let Some(t) = &a.mu0 {
+        params.mu0 = quantity("mu0", t, Expect::RATIO)?;
+    }
+    if let Some(t) = &a.a_ratio {
+        params.a_ratio = quantity("a-ratio", t, Expect::RATIO)?;
+    }
+    if let Some(t) = &a.b_decay {
+        params.b_spm = quantity(
+            "b-decay",
+            t,
+            locodyn::units::Expect {
+                dim: locodyn::units::Dim::new(-1, 0, 1, 0, 0),
+                si_unit: "s/m",
+                what: "decay",
+            },
+        )?;
+    }
+    if let Some(t) = &a.k_a {
+        params.k_a = quantity("k-a", t, Expect::RATIO)?;
+    }
+    if let Some(t) = &a.k_s {
+        params.k_s = quantity("k-s", t, Expect::RATIO)?;
+    }
+    let g = quantity(
+        "shear-modulus",
+        &a.shear_modulus,
+        locodyn::units::Expect {
+            dim: locodyn::units::Dim::new(-1, 1, -2, 0, 0),
+            si_unit: "Pa",
+            what: "modulus",
+        },
+    )?;
+    let nu = quantity("poisson", &a.poisson, Expect::RATIO)?;
+    let (semi_a, semi_b) = match (&a.a, &a.b, &a.rolling_radius, &a.rail_radius) {
+        (Some(sa), Some(sb), None, None) => (
+            quantity("a", sa, Expect::LENGTH)?,
+            quantity("b", sb, Expect::LENGTH)?,
+        ),
+        (None, None, Some(rw), Some(rr)) => {
+            let geometry = ContactGeometry {
+                wheel_rolling_radius_m: quantity("rolling-radius", rw, Expect::LENGTH)?,
+                wheel_transverse_radius_m: match &a.transverse_radius {
+                    Some(t) => quantity("transverse-radius", t, Expect::LENGTH)?,
+                    None => f64::INFINITY,
+                },
+                rail_head_radius_m: quantity("rail-radius", rr, Expect::LENGTH)?,
+            };
+            let mat = Material {
+                youngs_modulus_pa: 2.0 * g * (1.0 + nu),
+                poisson: nu,
+            };
+            let p = HertzContact::new(geometry, mat).map_err(|e| e.to_string())?.patch(q);
+            (p.a_m, p.b_m)
+        }
+        _ => {
+            return Err(
+                "give the patch as --a and --b, or the Hertz geometry as --rolling-radius and --rail-radius (and --transverse-radius)".into(),
+            )
+        }
+    };
+    let k = KalkerCoefficients::new(semi_a / semi_b, nu);
+    let model = Polach {
+        params,
+        patch: PatchStiffness {
+            a_m: semi_a,
+            b_m: semi_b,
+            shear_modulus_pa: g,
+            c11: k.c11,
+            c22: k.c22,
+            c23: k.c23,
+        },
+        regularisation_speed_mps: 0.1,
+    };
+    let creeps = match (&a.creep, &a.slip_velocity) {
+        (Some(c), _) => list("creep", c, Expect::RATIO)?,
+        (None, Some(_)) => Vec::new(),
+        (None, None) => (0..=28)
+            .map(|i| 1e-4 * 10f64.powf(i as f64 / 8.0))
+            .collect(),
+    };
+    let slips = match &a.slip_velocity {
+        Some(w) => list("slip-velocity", w, Expect::SPEED)?,
+        None => Vec::new(),
+    };
+    let points = contact::polach_curve(&model, q, &speeds, &creeps, &slips);
+    if a.json {
+        let j: Vec<_> = points
+            .iter()
+            .map(|p| {
+                json!({"speed_mps": p.speed_mps, "creep": p.creep, "slip_velocity_mps": p.slip_velocity_mps,
+                       "force_n": p.force_n, "mu": p.mu, "force_over_load": p.force_over_load})
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&j).expect("json"));
+    } else {
+        println!(
+            "Polach: mu0 = {}, A = {}, B = {} s/m, k_A = {}, k_S = {}; Q = {:.1} kN, a = {:.3} mm, b = {:.3} mm, c11 = {:.4}",
+            params.mu0, params.a_ratio, params.b_spm, params.k_a, params.k_s, q / 1e3, semi_a * 1e3, semi_b * 1e3, k.c11
+        );
+        println!(
+            "{:>10} {:>12} {:>14} {:>12} {:>8} {:>8}",
+            "speed_km/h", "creep", "slip_m/s", "force_kN", "F/Q", "mu"
+        );
+        for p in points {
+            println!(
+                "{:>10.2} {:>12.6} {:>14.6} {:>12.3} {:>8.4} {:>8.4}",
+                p.speed_mps * 3.6,
+                p.creep,
+                p.slip_velocity_mps,
+                p.force_n / 1e3,
+                p.force_over_load,
+                p.mu
+            );
+        }
+    }
+    Ok(())
+}
