@@ -57,7 +57,7 @@ enum Command {
     /// Print the JSON Schema of the scenario format.
     Schema,
     /// Evaluate a wheel-rail adhesion law: Polach's creep-force curve or an empirical mu(V).
-    Adhesion(adhesion::AdhesionArgs),
+    Adhesion(Box<adhesion::AdhesionArgs>),
 }
 
 fn main() -> ExitCode {

@@ -4,7 +4,8 @@
 //! elements (evaluations) per second; the target of the contact issue is 20 million Polach
 //! evaluations per second on one core, without allocation.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use std::hint::black_box;
 use locodyn::contact::{PatchStiffness, Polach, PolachParameters};
 use num_dual::Dual64;
 
