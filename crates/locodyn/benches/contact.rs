@@ -5,9 +5,9 @@
 //! evaluations per second on one core, without allocation.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use std::hint::black_box;
 use locodyn::contact::{PatchStiffness, Polach, PolachParameters};
 use num_dual::Dual64;
+use std::hint::black_box;
 
 fn polach(c: &mut Criterion) {
     let p = Polach {
