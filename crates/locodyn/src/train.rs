@@ -16,6 +16,7 @@
 //! its breakaway resistance creeps at v = v_0 atanh(F/R), a few mm/s, instead of the set-valued
 //! static friction, and the right-hand side stays Lipschitz for the implicit solvers.
 
+use crate::contact::{AdhesionLaw, AxleRole, RailCondition};
 use crate::real::{min, Real};
 use crate::resistance::{Resistance, StartingResistance};
 use crate::track::{CurveResistance, Track};
@@ -33,6 +34,23 @@ pub struct TractionCharacteristic {
     pub power_w: f64,
     pub max_speed_mps: f64,
     pub response_time_s: f64,
+    /// The adhesion limit of the driven axles, if the unit has one.
+    pub adhesion: Option<AdhesionLimit>,
+}
+
+/// Adhesion limit of a traction unit's driven axles (an ideal slip control: the force never
+/// exceeds what the rail gives):
+///
+/// F_adh = Σ_j μ(v) f_rail(t, x_j, role_j, κ(x_j)) m_adh g / n,
+///
+/// over the n driven axles at x_j, equally spaced over the vehicle's length, with μ(v) an
+/// empirical law, f_rail the rail-condition factor and m_adh the mass on the driven axles
+/// (k_m m in seed 003).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdhesionLimit {
+    pub law: AdhesionLaw,
+    pub adhesive_mass_kg: f64,
+    pub axles: usize,
 }
 
 impl TractionCharacteristic {
@@ -108,6 +126,7 @@ pub struct PointMassTrain {
     pub curve_resistance: CurveResistance,
     /// Speed scale v_0 of the standstill regularisation σ(v) = tanh(v/v_0) [m/s].
     pub standstill_speed_mps: f64,
+    pub rail: RailCondition,
 }
 
 impl PointMassTrain {
@@ -117,6 +136,7 @@ impl PointMassTrain {
         track: Track,
         curve_resistance: CurveResistance,
         standstill_speed_mps: f64,
+        rail: RailCondition,
     ) -> PointMassTrain {
         let mut offsets_m = Vec::with_capacity(vehicles.len());
         let mut off = 0.0;
@@ -137,7 +157,28 @@ impl PointMassTrain {
             track,
             curve_resistance,
             standstill_speed_mps,
+            rail,
         }
+    }
+
+    /// The adhesion limit [N] of vehicle `i`'s traction at time t, front position x and speed v.
+    #[inline]
+    pub fn adhesion_limit<S: Real>(&self, i: usize, t: f64, x: f64, v: S) -> Option<S> {
+        let veh = &self.vehicles[i];
+        let adh = veh.traction.as_ref()?.adhesion.as_ref()?;
+        let front = x - self.offsets_m[i];
+        let per_axle = adh.adhesive_mass_kg * self.g / adh.axles as f64;
+        let mut factors = 0.0;
+        for j in 0..adh.axles {
+            let xa = front - veh.length_m * (j as f64 + 0.5) / adh.axles as f64;
+            let role = if i == 0 && j == 0 {
+                AxleRole::Leading
+            } else {
+                AxleRole::Trailing
+            };
+            factors += self.rail.factor(t, xa, role, self.track.curvature(xa));
+        }
+        Some(adh.law.mu(v) * (per_axle * factors))
     }
 
     /// Indices of the vehicles with traction, front first.
@@ -208,6 +249,7 @@ mod tests {
             power_w: 3e6,
             max_speed_mps: 30.0,
             response_time_s: 0.0,
+            adhesion: None,
         };
         assert_eq!(t.available(0.0), 300e3);
         assert_eq!(t.available(5.0), 300e3);

@@ -373,3 +373,106 @@ fn signals_can_be_selected_and_unknown_ones_are_located_errors() {
     assert!(e.0.contains("command line"), "{e}");
     assert!(e.0.contains("did you mean `v_mps`"), "{e}");
 }
+
+/// Seed 003's DE10000K: TE(V) = min(m g (0.161 + 7.5/(V + 44)), P/v) with m = 70 t,
+/// P = 430 kW, g = 9.81: 227.61 kN at standstill, 154.80 kN at 10 km/h (reference §10.1).
+#[test]
+fn adhesion_limited_traction_follows_the_seed003_envelope() {
+    let text = r#"
+[vehicles.de10000k]
+mass = "70 t"
+length = "14 m"
+traction = { max_force = "300 kN", power = "430 kW", adhesion = { law = "curtius_kniffler", axles = 6 } }
+[train]
+consist = ["de10000k"]
+curve_resistance = "none"
+[solver]
+rtol = 1e-9
+[stop]
+time = "40 s"
+[output]
+interval = "0.2 s"
+"#;
+    let r = run(&scenario(text, &[]));
+    let v = r.series.column("v_mps").unwrap();
+    let f = r.series.column("tractive_force_total_n").unwrap();
+    let adh = r.series.column("adhesion_limit_n").unwrap();
+    let mg = 70e3 * 9.81;
+    assert!((f[0] - 227.61e3).abs() < 0.01e3, "{}", f[0]);
+    let mut power_limited = 0;
+    for i in 0..v.len() {
+        let kmh = v[i] * 3.6;
+        let f_adh = mg * (0.161 + 7.5 / (kmh + 44.0));
+        let expect = f_adh.min(430e3 / v[i].max(1e-9));
+        assert!(
+            (f[i] - expect).abs() < 1e-6 * expect,
+            "v = {kmh} km/h: {} vs {expect}",
+            f[i]
+        );
+        assert!((adh[i] - f_adh).abs() < 1e-6 * f_adh);
+        if kmh > 7.341 {
+            power_limited += 1;
+        }
+    }
+    assert!(power_limited > 10 && v.last().unwrap() * 3.6 > 20.0);
+    // The transition speed where P/v meets the adhesion limit: 7.341 km/h.
+    let i = (1..v.len())
+        .find(|&i| 430e3 / v[i] < mg * (0.161 + 7.5 / (v[i] * 3.6 + 44.0)))
+        .unwrap();
+    assert!(v[i - 1] * 3.6 <= 7.341 && v[i] * 3.6 >= 7.341);
+}
+
+/// A wet window in time and a wet zone on the line scale the adhesion-limited force; the
+/// cleaning effect lifts the trailing axles.
+#[test]
+fn rail_condition_scales_the_adhesion_limit() {
+    let text = r#"
+[vehicles.loco]
+mass = "80 t"
+length = "16 m"
+traction = { max_force = "500 kN", adhesion = { law = "general", a = 0, b = "1 km/h", c = 0.3, axles = 4 } }
+[train]
+consist = ["loco"]
+curve_resistance = "none"
+[rail]
+mu0 = 0.3
+windows = [{ from = "5 s", to = "8 s", ramp = "0.5 s", mu0 = 0.15 }]
+zones = [{ from = "-1 km", to = "-0.5 km", condition = "wet" }]
+cleaning_ratio = 1.2
+[solver]
+rtol = 1e-9
+[stop]
+time = "10 s"
+[output]
+interval = "0.5 s"
+"#;
+    let r = run(&scenario(text, &[]));
+    let t = r.series.column("t_s").unwrap();
+    let f = r.series.column("adhesion_limit_n").unwrap();
+    let q = 80e3 * 9.81 / 4.0;
+    // Leading axle at 0.3, three trailing at 0.3 × 1.2; halved inside the window.
+    let full = 0.3 * q * (1.0 + 3.0 * 1.2);
+    for (ti, fi) in t.iter().zip(f) {
+        let w = if *ti < 5.0 || *ti >= 8.5 {
+            1.0
+        } else if *ti < 5.5 {
+            1.0 - 0.5 * (ti - 5.0) / 0.5
+        } else if *ti <= 8.0 {
+            0.5
+        } else {
+            0.5 + 0.5 * (ti - 8.0) / 0.5
+        };
+        assert!(
+            (fi - full * w).abs() < 1e-6 * full,
+            "t = {ti}: {fi} vs {}",
+            full * w
+        );
+    }
+    // The same train standing in the wet zone: the leading axle's factor includes 0.30/0.55.
+    let r = run(&scenario(
+        text,
+        &["train.initial_position=-600 m", "stop.time=1 s"],
+    ));
+    let f0 = r.series.column("adhesion_limit_n").unwrap()[0];
+    assert!((f0 - full * 0.30 / 0.55).abs() < 1e-6 * full, "{f0}");
+}

@@ -270,3 +270,35 @@ proptest! {
         let _ = locodyn::units::parse_quantity(&text);
     }
 }
+
+#[test]
+fn rail_condition_blocks_are_validated() {
+    // The seed-002 drop is one short block.
+    let ok = format!(
+        "{BASE}\n[rail]\nmu0 = 0.4\nwindows = [{{ from = \"2 s\", to = \"4 s\", ramp = \"50 ms\", mu0 = 0.25 }}]\n"
+    );
+    let sc = load(&ok, &[]).unwrap();
+    assert_eq!(sc.rail.windows.len(), 1);
+    assert!((sc.rail.windows[0].factor - 0.625).abs() < 1e-15);
+    // An absolute level without the nominal one would silently be a scale: an error.
+    let bad =
+        format!("{BASE}\n[rail]\nwindows = [{{ from = \"2 s\", to = \"4 s\", mu0 = 0.25 }}]\n");
+    let e = single_error(&bad, &[]);
+    assert!(e.message.contains("rail.mu0"), "{}", e.message);
+    // Two levels at once, overlapping windows, a misspelt condition.
+    let bad = format!(
+        "{BASE}\n[rail]\nwindows = [{{ from = \"2 s\", to = \"4 s\", scale = 0.5, condition = \"wet\" }}]\n"
+    );
+    assert!(single_error(&bad, &[]).message.contains("exactly one"));
+    let bad = format!(
+        "{BASE}\n[rail]\nwindows = [{{ from = \"2 s\", to = \"4 s\", scale = 0.5 }}, {{ from = \"3 s\", to = \"5 s\", scale = 0.5 }}]\n"
+    );
+    assert!(single_error(&bad, &[]).message.contains("overlaps"));
+    let bad = format!(
+        "{BASE}\n[rail]\nzones = [{{ from = \"2 m\", to = \"40 m\", condition = \"wett\" }}]\n"
+    );
+    assert_eq!(
+        single_error(&bad, &[]).help.as_deref(),
+        Some("did you mean \"wet\"?")
+    );
+}

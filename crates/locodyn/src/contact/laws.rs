@@ -11,6 +11,8 @@
 //! | TB/T 1407, DF4 diesel | 0.248 + 5.9/(75 + 20 V) | reference §4, unverified |
 //! | general | W (A/(B + V) + C) | Open Rails' general form (W a weather factor) |
 
+use crate::real::Real;
+
 /// A speed-dependent adhesion limit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum AdhesionLaw {
@@ -36,16 +38,18 @@ pub enum AdhesionLaw {
 
 impl AdhesionLaw {
     /// The adhesion coefficient at speed v [m/s] (magnitude).
-    pub fn mu(&self, speed_mps: f64) -> f64 {
+    #[inline]
+    pub fn mu<S: Real>(&self, speed_mps: S) -> S {
         let v = speed_mps.abs() * 3.6;
+        let one = S::from(1.0);
         match *self {
-            AdhesionLaw::CurtiusKniffler => 0.161 + 7.5 / (v + 44.0),
-            AdhesionLaw::Kother => 0.116 + 9.0 / (v + 42.0),
-            AdhesionLaw::Nouvion { mu0 } => mu0 * (8.0 + 0.1 * v) / (8.0 + 0.2 * v),
-            AdhesionLaw::Hyperbolic { mu0, k_per_kmh } => mu0 / (1.0 + k_per_kmh * v),
-            AdhesionLaw::TbtSs => 0.24 + 12.0 / (100.0 + 8.0 * v),
-            AdhesionLaw::TbtDf4 => 0.248 + 5.9 / (75.0 + 20.0 * v),
-            AdhesionLaw::General { a, b_kmh, c, w } => w * (a / (b_kmh + v) + c),
+            AdhesionLaw::CurtiusKniffler => one * 7.5 / (v + 44.0) + 0.161,
+            AdhesionLaw::Kother => one * 9.0 / (v + 42.0) + 0.116,
+            AdhesionLaw::Nouvion { mu0 } => (v * 0.1 + 8.0) / (v * 0.2 + 8.0) * mu0,
+            AdhesionLaw::Hyperbolic { mu0, k_per_kmh } => one * mu0 / (v * k_per_kmh + 1.0),
+            AdhesionLaw::TbtSs => one * 12.0 / (v * 8.0 + 100.0) + 0.24,
+            AdhesionLaw::TbtDf4 => one * 5.9 / (v * 20.0 + 75.0) + 0.248,
+            AdhesionLaw::General { a, b_kmh, c, w } => (one * a / (v + b_kmh) + c) * w,
         }
     }
 }
@@ -67,8 +71,8 @@ mod tests {
             0.3303, 0.2891, 0.2612, 0.2258, 0.2042, 0.1898, 0.1794, 0.1716, 0.1606, 0.1532,
         ];
         for ((v, c), k) in speeds.iter().zip(ck).zip(ko) {
-            assert!((AdhesionLaw::CurtiusKniffler.mu(v / 3.6) - c).abs() < 5e-5);
-            assert!((AdhesionLaw::Kother.mu(v / 3.6) - k).abs() < 5e-5);
+            assert!((AdhesionLaw::CurtiusKniffler.mu(v / 3.6_f64) - c).abs() < 5e-5);
+            assert!((AdhesionLaw::Kother.mu(v / 3.6_f64) - k).abs() < 5e-5);
         }
     }
 
@@ -86,15 +90,15 @@ mod tests {
             c: 0.24,
             w: 1.0,
         };
-        for v in [0.0, 5.0, 30.0, 80.0] {
+        for v in [0.0f64, 5.0, 30.0, 80.0] {
             assert!((ck.mu(v) - AdhesionLaw::CurtiusKniffler.mu(v)).abs() < 1e-15);
             assert!((ss.mu(v) - AdhesionLaw::TbtSs.mu(v)).abs() < 1e-15);
         }
         // Nouvion with μ0 = 0.33 lies within 1 % of Curtius-Kniffler at 100-200 km/h
         // (the plausibility check of the reference).
         for v in [100.0, 150.0, 200.0] {
-            let n = AdhesionLaw::Nouvion { mu0: 0.33 }.mu(v / 3.6);
-            let c = AdhesionLaw::CurtiusKniffler.mu(v / 3.6);
+            let n = AdhesionLaw::Nouvion { mu0: 0.33 }.mu(v / 3.6_f64);
+            let c = AdhesionLaw::CurtiusKniffler.mu(v / 3.6_f64);
             assert!((n / c - 1.0).abs() < 0.012, "{v}: {n} vs {c}");
         }
     }

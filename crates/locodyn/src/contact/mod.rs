@@ -6,12 +6,14 @@ pub mod hertz;
 pub mod kalker;
 pub mod laws;
 pub mod polach;
+pub mod rail;
 
 pub use curve::FrictionCurve;
 pub use hertz::{ContactGeometry, HertzContact, Material, Patch};
 pub use kalker::KalkerCoefficients;
 pub use laws::AdhesionLaw;
 pub use polach::{PatchStiffness, Polach, PolachParameters};
+pub use rail::{AxleRole, RailCondition};
 
 /// One evaluated point of an adhesion-creep curve.
 #[derive(Clone, Copy, Debug, PartialEq)]

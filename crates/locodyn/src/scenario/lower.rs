@@ -8,10 +8,12 @@ use super::model::*;
 use super::raw::*;
 use super::source::{Origin, ScenarioSource};
 use super::ScenarioError;
+use crate::contact::rail::{FlangeLubrication, Stretch};
+use crate::contact::{AdhesionLaw, RailCondition};
 use crate::resistance::{Resistance, StartingResistance};
 use crate::text::nearest;
 use crate::track::{Curve, CurveDirection, CurveResistanceLaw, GradientSection, Track};
-use crate::train::{TractionCharacteristic, Vehicle};
+use crate::train::{AdhesionLimit, TractionCharacteristic, Vehicle};
 use crate::units::{parse_quantity, Dim, Expect};
 
 /// Throttle per speed error [s/m].
@@ -452,11 +454,17 @@ fn lower_vehicle(l: &mut Lower, name: &str, v: &RawVehicle) -> Option<Vehicle> {
                     );
                 }
             }
+            let adhesion = match (&t.adhesion, mass) {
+                (Some(a), Some(m)) => lower_adhesion(l, a, m, &f("traction.adhesion")).map(Some),
+                (Some(_), None) => None,
+                (None, _) => Some(None),
+            };
             Some(Some(TractionCharacteristic {
                 max_force_n: fmax?,
                 power_w: power?,
                 max_speed_mps: vmax?,
                 response_time_s: tau?,
+                adhesion: adhesion?,
             }))
         }
         None => Some(None),
@@ -469,6 +477,236 @@ fn lower_vehicle(l: &mut Lower, name: &str, v: &RawVehicle) -> Option<Vehicle> {
         resistance: resistance?,
         starting_resistance: starting?,
         traction: traction?,
+    })
+}
+
+/// Per-speed decay of the hyperbolic adhesion law [s/m].
+const PER_SPEED: Expect = Expect {
+    dim: Dim::new(-1, 0, 1, 0, 0),
+    si_unit: "s/m (e.g. \"0.004 1/(km/h)\")",
+    what: "decay per speed",
+};
+
+fn lower_adhesion(l: &mut Lower, a: &RawAdhesion, mass: f64, field: &str) -> Option<AdhesionLimit> {
+    let f = |k: &str| format!("{field}.{k}");
+    let at = a.law.span();
+    let laws = [
+        ("curtius_kniffler", 0),
+        ("kother", 1),
+        ("nouvion", 2),
+        ("hyperbolic", 3),
+        ("tbt_ss", 4),
+        ("tbt_df4", 5),
+        ("general", 6),
+    ];
+    let which = l.choice(&a.law, &f("law"), &laws)?;
+    let given: [(&str, &Option<Q>); 6] = [
+        ("mu0", &a.mu0),
+        ("k", &a.k),
+        ("a", &a.a),
+        ("b", &a.b),
+        ("c", &a.c),
+        ("w", &a.w),
+    ];
+    let allowed: &[&str] = match which {
+        2 => &["mu0"],
+        3 => &["mu0", "k"],
+        6 => &["a", "b", "c", "w"],
+        _ => &[],
+    };
+    for (key, q) in given {
+        if let Some(q) = q {
+            if !allowed.contains(&key) {
+                l.err(
+                    q.0.span(),
+                    format!(
+                        "`{}` is not used by the {} adhesion law",
+                        f(key),
+                        a.law.get()
+                    ),
+                    Some(if allowed.is_empty() {
+                        "this law has no coefficients".to_string()
+                    } else {
+                        format!("it takes: {}", allowed.join(", "))
+                    }),
+                );
+            }
+        }
+    }
+    let law = match which {
+        0 => AdhesionLaw::CurtiusKniffler,
+        1 => AdhesionLaw::Kother,
+        2 => AdhesionLaw::Nouvion {
+            mu0: l.required(&a.mu0, Expect::RATIO, &f("mu0"), at.clone())?,
+        },
+        3 => AdhesionLaw::Hyperbolic {
+            mu0: l.required(&a.mu0, Expect::RATIO, &f("mu0"), at.clone())?,
+            k_per_kmh: l.required(&a.k, PER_SPEED, &f("k"), at.clone())? / 3.6,
+        },
+        4 => AdhesionLaw::TbtSs,
+        5 => AdhesionLaw::TbtDf4,
+        _ => AdhesionLaw::General {
+            a: l.required(&a.a, Expect::RATIO, &f("a"), at.clone())?,
+            b_kmh: l.required(&a.b, Expect::SPEED, &f("b"), at.clone())? * 3.6,
+            c: l.opt(&a.c, Expect::RATIO, &f("c"), 0.0)?,
+            w: l.opt(&a.w, Expect::RATIO, &f("w"), 1.0)?,
+        },
+    };
+    let axles = *a.axles.get();
+    if !(1..=64).contains(&axles) {
+        l.err(
+            a.axles.span(),
+            format!("`{}` must be between 1 and 64, found {axles}", f("axles")),
+            None,
+        );
+        return None;
+    }
+    let adhesive = l.opt_positive(
+        &a.adhesive_mass,
+        Expect::MASS,
+        &f("adhesive_mass"),
+        mass,
+        false,
+    )?;
+    if adhesive > mass * (1.0 + 1e-12) {
+        l.err(
+            a.adhesive_mass.as_ref().map_or(at, |q| q.0.span()),
+            format!(
+                "`{}` = {adhesive} kg exceeds the vehicle mass {mass} kg",
+                f("adhesive_mass")
+            ),
+            None,
+        );
+        return None;
+    }
+    Some(AdhesionLimit {
+        law,
+        adhesive_mass_kg: adhesive,
+        axles: axles as usize,
+    })
+}
+
+fn lower_stretches(
+    l: &mut Lower,
+    raw: &[RawStretch],
+    field: &str,
+    unit: Expect,
+    default_ramp: f64,
+    nominal: Option<f64>,
+) -> Option<Vec<Stretch>> {
+    let mut out: Vec<Stretch> = Vec::new();
+    let mut ok = true;
+    for (i, s) in raw.iter().enumerate() {
+        let f = |k: &str| format!("{field}[{i}].{k}");
+        let from = l.q(&s.from, unit, &f("from"));
+        let to = l.q(&s.to, unit, &f("to"));
+        let ramp = l.opt_positive(&s.ramp, unit, &f("ramp"), default_ramp, true);
+        let factor = match (&s.mu0, &s.scale, &s.condition) {
+            (Some(q), None, None) => match nominal {
+                Some(n) => l.positive(q, Expect::RATIO, &f("mu0"), true).map(|m| m / n),
+                None => {
+                    l.err(
+                        q.0.span(),
+                        format!("`{}` is an absolute friction level, but `rail.mu0` (the nominal level) is not given", f("mu0")),
+                        Some("give rail.mu0, or write `scale` instead".into()),
+                    );
+                    None
+                }
+            },
+            (None, Some(q), None) => l.positive(q, Expect::RATIO, &f("scale"), true),
+            (None, None, Some(c)) => {
+                let opts: Vec<(&'static str, f64)> = crate::contact::rail::CONDITIONS
+                    .iter()
+                    .map(|c| (c.name, c.factor))
+                    .collect();
+                l.choice(c, &f("condition"), &opts)
+            }
+            _ => {
+                l.err(
+                    s.from.0.span(),
+                    format!("{field}[{i}]: give exactly one of `mu0`, `scale` or `condition`"),
+                    None,
+                );
+                None
+            }
+        };
+        match (from, to, ramp, factor) {
+            (Some(from), Some(to), Some(ramp), Some(factor)) => {
+                if from + ramp > to {
+                    l.err(
+                        s.to.0.span(),
+                        format!("{field}[{i}]: `to` must lie at least one ramp after `from`"),
+                        None,
+                    );
+                    ok = false;
+                } else if let Some(prev) = out.last() {
+                    if from < prev.to + prev.ramp {
+                        l.err(s.from.0.span(), format!("{field}[{i}] overlaps the previous one (they must be sorted and apart)"), None);
+                        ok = false;
+                    }
+                }
+                out.push(Stretch {
+                    from,
+                    to,
+                    ramp,
+                    factor,
+                });
+            }
+            _ => ok = false,
+        }
+    }
+    ok.then_some(out)
+}
+
+fn lower_rail(l: &mut Lower, raw: &RawRail) -> Option<RailCondition> {
+    let nominal = match &raw.mu0 {
+        Some(q) => Some(l.positive(q, Expect::RATIO, "rail.mu0", false)?),
+        None => None,
+    };
+    let windows = lower_stretches(l, &raw.windows, "rail.windows", Expect::TIME, 0.0, nominal);
+    let zones = lower_stretches(l, &raw.zones, "rail.zones", Expect::LENGTH, 1.0, nominal);
+    let cleaning = l.opt_positive(
+        &raw.cleaning_ratio,
+        Expect::RATIO,
+        "rail.cleaning_ratio",
+        1.0,
+        false,
+    );
+    let cleaning_c = l.opt_positive(
+        &raw.cleaning_ratio_in_curves,
+        Expect::RATIO,
+        "rail.cleaning_ratio_in_curves",
+        1.0,
+        false,
+    );
+    let flange = match &raw.flange_lubrication {
+        Some(fl) => {
+            let r = l.positive(
+                &fl.below_radius,
+                Expect::LENGTH,
+                "rail.flange_lubrication.below_radius",
+                false,
+            );
+            let k = l.positive(
+                &fl.ratio,
+                Expect::RATIO,
+                "rail.flange_lubrication.ratio",
+                false,
+            );
+            Some(Some(FlangeLubrication {
+                below_radius_m: r?,
+                ratio: k?,
+            }))
+        }
+        None => Some(None),
+    };
+    Some(RailCondition {
+        nominal_mu0: nominal.unwrap_or(1.0),
+        windows: windows?,
+        zones: zones?,
+        cleaning_ratio: cleaning?,
+        cleaning_ratio_in_curves: cleaning_c?,
+        flange_lubrication: flange?,
     })
 }
 
@@ -878,6 +1116,7 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
     }
     let train = lower_train(l, raw, &vehicles);
     let track = lower_track(l, &raw.track, train.as_ref().map(|t| t.curve_resistance));
+    let rail = lower_rail(l, &raw.rail);
     let driver = lower_driver(l, &raw.driver);
     let controllers = lower_controllers(l, &raw.controllers);
     let solver = lower_solver(l, &raw.solver);
@@ -928,6 +1167,7 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
         constants: Constants { g: g? },
         train: train?,
         track: track?,
+        rail: rail?,
         driver: driver?,
         controllers: controllers?,
         solver: solver?,

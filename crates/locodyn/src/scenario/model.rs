@@ -201,6 +201,7 @@ pub struct Scenario {
     pub constants: Constants,
     pub train: TrainSpec,
     pub track: Track,
+    pub rail: crate::contact::RailCondition,
     pub driver: Driver,
     pub controllers: Vec<ControllerSpec>,
     pub solver: SolverSettings,

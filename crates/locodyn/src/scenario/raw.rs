@@ -132,6 +132,69 @@ pub struct RawTraction {
     pub max_speed: Option<Q>,
     /// Time constant of the force build-up (default 0: the force follows the throttle at once).
     pub response_time: Option<Q>,
+    /// Adhesion limit of the driven axles (an ideal slip control).
+    pub adhesion: Option<RawAdhesion>,
+}
+
+/// Adhesion limit F = Σ_axles μ(V) f_rail m_adh g / n. `law`: "curtius_kniffler", "kother",
+/// "nouvion" (mu0), "hyperbolic" (mu0, k per speed), "tbt_ss", "tbt_df4", or "general"
+/// (μ = w (a/(b + V) + c) with V and b in km/h: a plain number, b a speed, c, w plain numbers).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawAdhesion {
+    pub law: SStr,
+    /// Number of driven axles, spread evenly over the vehicle's length.
+    pub axles: Sp<i64>,
+    /// Mass on the driven axles (default: the vehicle's mass).
+    pub adhesive_mass: Option<Q>,
+    pub mu0: Option<Q>,
+    /// Decay of the hyperbolic law, per speed, e.g. "0.004 1/(km/h)".
+    pub k: Option<Q>,
+    pub a: Option<Q>,
+    pub b: Option<Q>,
+    pub c: Option<Q>,
+    pub w: Option<Q>,
+}
+
+/// A time window or a zone of the line with another friction level: give one of `mu0`
+/// (absolute; needs `rail.mu0`), `scale` (relative) or `condition` (dry, wet, watered, leaves,
+/// lubricated). The level ramps linearly over `ramp` after `from` and after `to`.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawStretch {
+    pub from: Q,
+    pub to: Q,
+    pub ramp: Option<Q>,
+    pub mu0: Option<Q>,
+    pub scale: Option<Q>,
+    pub condition: Option<SStr>,
+}
+
+/// Flange lubrication of the leading axle below a curve radius.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawFlangeLubrication {
+    pub below_radius: Q,
+    pub ratio: Q,
+}
+
+/// The rail condition: nominal friction, time windows, zones and per-axle effects.
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRail {
+    /// Nominal friction level μ0 that the windows' and zones' `mu0` values refer to.
+    pub mu0: Option<Q>,
+    /// Time windows (ramp default 0 s).
+    #[serde(default)]
+    pub windows: Vec<RawStretch>,
+    /// Zones along the line (ramp default 1 m).
+    #[serde(default)]
+    pub zones: Vec<RawStretch>,
+    /// μ(trailing axles)/μ(leading axle) on straight track (seed 000: 1.22; default 1).
+    pub cleaning_ratio: Option<Q>,
+    /// The same in curves (seed 000: 1.0; default 1).
+    pub cleaning_ratio_in_curves: Option<Q>,
+    pub flange_lubrication: Option<RawFlangeLubrication>,
 }
 
 /// A vehicle type.
@@ -281,6 +344,8 @@ pub struct RawScenario {
     pub train: RawTrain,
     #[serde(default)]
     pub track: RawTrack,
+    #[serde(default)]
+    pub rail: RawRail,
     #[serde(default)]
     pub driver: RawDriver,
     /// Discrete controllers by name.

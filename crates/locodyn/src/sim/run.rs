@@ -20,7 +20,7 @@ use num_dual::Dual64;
 use super::controller::{Measurements, SpeedController, Transition};
 use super::ledger::EnergyLedger;
 use super::steady::{self, SteadyUnknown};
-use super::system::{Inputs, System, BASE_SIGNALS, V, X};
+use super::system::{Inputs, System, V, X};
 use crate::scenario::{ControllerSpec, Initialisation, Located, Scenario, SolverMethod};
 
 type M = NalgebraMat<f64>;
@@ -260,7 +260,7 @@ impl Recorder {
 
     fn push(&mut self, system: &System, controllers: &Controllers, t: f64, y: &[f64]) {
         let inputs = controllers.inputs();
-        let nb = BASE_SIGNALS.len();
+        let nb = system.signal_count();
         system.signals(t, y, &inputs, &mut self.scratch[..nb]);
         controllers.signals(&mut self.scratch[nb..]);
         for (col, &i) in self.series.columns.iter_mut().zip(&self.selected) {
@@ -300,7 +300,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
     }
     let x_start = y0[X];
 
-    let mut all_names: Vec<String> = BASE_SIGNALS.iter().map(|s| s.to_string()).collect();
+    let mut all_names = system.signal_names();
     all_names.extend(controllers.signal_names());
     let capacity = ((sc.stop.time_s / sc.output.interval_s) as usize + 2).min(1 << 24);
     let mut recorder = Recorder::new(

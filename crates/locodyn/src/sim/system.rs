@@ -104,6 +104,7 @@ impl System {
             sc.track.clone(),
             curve,
             t.standstill_speed_mps,
+            sc.rail.clone(),
         );
         let mut state_names = vec!["x_m".to_string(), "v_mps".to_string()];
         let mut nominal = vec![1.0, 1.0];
@@ -162,7 +163,42 @@ impl System {
 
     /// Times where the right-hand side has a kink or a step in time.
     pub fn time_breakpoints(&self) -> Vec<f64> {
-        self.throttle.breakpoints().collect()
+        let mut v: Vec<f64> = self.throttle.breakpoints().collect();
+        if self.has_adhesion_limits() {
+            v.extend(self.train.rail.time_breakpoints());
+        }
+        v
+    }
+
+    fn has_adhesion_limits(&self) -> bool {
+        self.traction.iter().any(|s| {
+            self.train.vehicles[s.vehicle]
+                .traction
+                .as_ref()
+                .is_some_and(|t| t.adhesion.is_some())
+        })
+    }
+
+    /// The names of the signals, in column order (controllers add theirs).
+    pub fn signal_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = BASE_SIGNALS.iter().map(|s| s.to_string()).collect();
+        if self.has_adhesion_limits() {
+            v.push("adhesion_limit_n".into());
+        }
+        v
+    }
+
+    /// The number of signals [`System::signals`] writes.
+    pub fn signal_count(&self) -> usize {
+        BASE_SIGNALS.len() + usize::from(self.has_adhesion_limits())
+    }
+
+    /// Total adhesion limit [N] of the units that have one.
+    fn adhesion_limit_total(&self, t: f64, y: &[f64]) -> f64 {
+        self.traction
+            .iter()
+            .filter_map(|s| self.train.adhesion_limit(s.vehicle, t, y[X], y[V]))
+            .sum()
     }
 
     /// Throttle command at t: the driver's schedule, capped by the controllers.
@@ -176,7 +212,7 @@ impl System {
 
     /// Total tractive force; writes the lag states' derivatives when `dy` is given.
     #[inline]
-    fn traction<S: Real>(&self, y: &[S], u: f64, mut dy: Option<&mut [S]>) -> S {
+    fn traction<S: Real>(&self, t: f64, y: &[S], u: f64, mut dy: Option<&mut [S]>) -> S {
         let v = y[V];
         let mut total = S::zero();
         for slot in &self.traction {
@@ -184,7 +220,11 @@ impl System {
                 .traction
                 .as_ref()
                 .expect("slot of a traction unit");
-            let command = tc.available(v) * u;
+            let mut available = tc.available(v);
+            if let Some(limit) = self.train.adhesion_limit(slot.vehicle, t, y[X].re(), v) {
+                available = crate::real::min(available, limit);
+            }
+            let command = available * u;
             match slot.state {
                 Some(i) => {
                     if let Some(dy) = dy.as_deref_mut() {
@@ -202,7 +242,7 @@ impl System {
     #[inline]
     pub fn forces<S: Real>(&self, t: f64, y: &[S], inputs: &Inputs) -> TrainForces<S> {
         let u = self.throttle(t, inputs);
-        let f = self.traction(y, u, None);
+        let f = self.traction(t, y, u, None);
         self.train.forces(y[X], y[V], f)
     }
 
@@ -210,7 +250,7 @@ impl System {
     #[inline]
     pub fn rhs<S: Real>(&self, t: f64, y: &[S], inputs: &Inputs, dy: &mut [S]) {
         let u = self.throttle(t, inputs);
-        let f_t = self.traction(y, u, Some(dy));
+        let f_t = self.traction(t, y, u, Some(dy));
         let v = y[V];
         let forces = self.train.forces(y[X], v, f_t);
         dy[X] = v;
@@ -222,7 +262,7 @@ impl System {
         dy[l + 3] = -(forces.gravity * v);
     }
 
-    /// Writes the [`BASE_SIGNALS`] at (t, y) into `out`.
+    /// Writes the signals of [`System::signal_names`] at (t, y) into `out`.
     pub fn signals(&self, t: f64, y: &[f64], inputs: &Inputs, out: &mut [f64]) {
         let forces = self.forces(t, y, inputs);
         let x = y[X];
@@ -237,5 +277,8 @@ impl System {
         out[8] = forces.curve_resistance;
         out[9] = forces.gravity;
         out[10] = self.throttle(t, inputs);
+        if self.has_adhesion_limits() {
+            out[11] = self.adhesion_limit_total(t, y);
+        }
     }
 }
