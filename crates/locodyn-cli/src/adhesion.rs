@@ -28,9 +28,31 @@ pub struct AdhesionArgs {
     k_a: Option<String>,
     #[arg(long)]
     k_s: Option<String>,
+    #[command(flatten)]
+    patch: PatchArgs,
+    /// Speeds, comma-separated, e.g. "36 km/h, 100 km/h".
+    #[arg(long, default_value = "60 km/h")]
+    speed: String,
+    /// Creeps, comma-separated (default: a logarithmic sweep 1e-4 ... 0.3).
+    #[arg(long)]
+    creep: Option<String>,
+    /// Slip velocities, comma-separated, e.g. "0.1 m/s, 1 m/s".
+    #[arg(long)]
+    slip_velocity: Option<String>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Polach's coefficient of a hyperbolic law mu0/(1 + k V), per km/h.
+    #[arg(long, default_value = "0.0")]
+    k_per_kmh: f64,
+}
+
+/// The contact patch: semi-axes, or the Hertz geometry; the material.
+#[derive(Args)]
+pub struct PatchArgs {
     /// Wheel load, e.g. "105 kN".
     #[arg(long, default_value = "105 kN")]
-    wheel_load: String,
+    pub wheel_load: String,
     /// Semi-axis in the rolling direction, e.g. "6 mm" (or give the Hertz geometry).
     #[arg(long)]
     a: Option<String>,
@@ -50,30 +72,76 @@ pub struct AdhesionArgs {
     shear_modulus: String,
     #[arg(long, default_value = "0.28")]
     poisson: String,
-    /// Speeds, comma-separated, e.g. "36 km/h, 100 km/h".
-    #[arg(long, default_value = "60 km/h")]
-    speed: String,
-    /// Creeps, comma-separated (default: a logarithmic sweep 1e-4 ... 0.3).
-    #[arg(long)]
-    creep: Option<String>,
-    /// Slip velocities, comma-separated, e.g. "0.1 m/s, 1 m/s".
-    #[arg(long)]
-    slip_velocity: Option<String>,
-    /// Print JSON instead of a table.
-    #[arg(long)]
-    json: bool,
-    /// Polach's coefficient of a hyperbolic law mu0/(1 + k V), per km/h.
-    #[arg(long, default_value = "0.0")]
-    k_per_kmh: f64,
 }
 
-fn quantity(name: &str, text: &str, e: Expect) -> Result<f64, String> {
+impl PatchArgs {
+    /// The wheel load [N] and the patch stiffness at it (c11 from a/b and ν).
+    pub fn resolve(&self) -> Result<(f64, PatchStiffness), String> {
+        let q = quantity("wheel-load", &self.wheel_load, Expect::FORCE)?;
+        let g = quantity("shear-modulus", &self.shear_modulus, PRESSURE)?;
+        let nu = quantity("poisson", &self.poisson, Expect::RATIO)?;
+        let (semi_a, semi_b) = match (&self.a, &self.b, &self.rolling_radius, &self.rail_radius) {
+            (Some(sa), Some(sb), None, None) => (
+                quantity("a", sa, Expect::LENGTH)?,
+                quantity("b", sb, Expect::LENGTH)?,
+            ),
+            (None, None, Some(rw), Some(rr)) => {
+                let geometry = ContactGeometry {
+                    wheel_rolling_radius_m: quantity("rolling-radius", rw, Expect::LENGTH)?,
+                    wheel_transverse_radius_m: match &self.transverse_radius {
+                        Some(t) => quantity("transverse-radius", t, Expect::LENGTH)?,
+                        None => f64::INFINITY,
+                    },
+                    rail_head_radius_m: quantity("rail-radius", rr, Expect::LENGTH)?,
+                };
+                let mat = Material {
+                    youngs_modulus_pa: 2.0 * g * (1.0 + nu),
+                    poisson: nu,
+                };
+                let p = HertzContact::new(geometry, mat)
+                    .map_err(|e| e.to_string())?
+                    .patch(q);
+                (p.a_m, p.b_m)
+            }
+            _ => {
+                return Err("give the patch as --a and --b, or the Hertz geometry as --rolling-radius and --rail-radius (and --transverse-radius)".into())
+            }
+        };
+        let k = KalkerCoefficients::new(semi_a / semi_b, nu);
+        Ok((
+            q,
+            PatchStiffness {
+                a_m: semi_a,
+                b_m: semi_b,
+                shear_modulus_pa: g,
+                c11: k.c11,
+                c22: k.c22,
+                c23: k.c23,
+            },
+        ))
+    }
+}
+
+/// Polach's B [s/m].
+pub const DECAY: Expect = Expect {
+    dim: locodyn::units::Dim::new(-1, 0, 1, 0, 0),
+    si_unit: "s/m",
+    what: "decay of friction with slip velocity",
+};
+
+const PRESSURE: Expect = Expect {
+    dim: locodyn::units::Dim::new(-1, 1, -2, 0, 0),
+    si_unit: "Pa",
+    what: "modulus",
+};
+
+pub fn quantity(name: &str, text: &str, e: Expect) -> Result<f64, String> {
     parse_quantity(text)
         .and_then(|q| e.check(q))
         .map_err(|err| format!("--{name} {text:?}: {err}"))
 }
 
-fn list(name: &str, text: &str, e: Expect) -> Result<Vec<f64>, String> {
+pub fn list(name: &str, text: &str, e: Expect) -> Result<Vec<f64>, String> {
     text.split(',')
         .filter(|s| !s.trim().is_empty())
         .map(|s| quantity(name, s.trim(), e))
@@ -101,8 +169,8 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
             ))
         }
     };
-    let q = quantity("wheel-load", &a.wheel_load, Expect::FORCE)?;
     if let Some(law) = empirical {
+        let q = quantity("wheel-load", &a.patch.wheel_load, Expect::FORCE)?;
         let rows: Vec<_> = speeds
             .iter()
             .map(|&v| (v, law.mu(v), law.mu(v) * q))
@@ -133,15 +201,7 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
         params.a_ratio = quantity("a-ratio", t, Expect::RATIO)?;
     }
     if let Some(t) = &a.b_decay {
-        params.b_spm = quantity(
-            "b-decay",
-            t,
-            locodyn::units::Expect {
-                dim: locodyn::units::Dim::new(-1, 0, 1, 0, 0),
-                si_unit: "s/m",
-                what: "decay",
-            },
-        )?;
+        params.b_spm = quantity("b-decay", t, DECAY)?;
     }
     if let Some(t) = &a.k_a {
         params.k_a = quantity("k-a", t, Expect::RATIO)?;
@@ -149,54 +209,10 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
     if let Some(t) = &a.k_s {
         params.k_s = quantity("k-s", t, Expect::RATIO)?;
     }
-    let g = quantity(
-        "shear-modulus",
-        &a.shear_modulus,
-        locodyn::units::Expect {
-            dim: locodyn::units::Dim::new(-1, 1, -2, 0, 0),
-            si_unit: "Pa",
-            what: "modulus",
-        },
-    )?;
-    let nu = quantity("poisson", &a.poisson, Expect::RATIO)?;
-    let (semi_a, semi_b) = match (&a.a, &a.b, &a.rolling_radius, &a.rail_radius) {
-        (Some(sa), Some(sb), None, None) => (
-            quantity("a", sa, Expect::LENGTH)?,
-            quantity("b", sb, Expect::LENGTH)?,
-        ),
-        (None, None, Some(rw), Some(rr)) => {
-            let geometry = ContactGeometry {
-                wheel_rolling_radius_m: quantity("rolling-radius", rw, Expect::LENGTH)?,
-                wheel_transverse_radius_m: match &a.transverse_radius {
-                    Some(t) => quantity("transverse-radius", t, Expect::LENGTH)?,
-                    None => f64::INFINITY,
-                },
-                rail_head_radius_m: quantity("rail-radius", rr, Expect::LENGTH)?,
-            };
-            let mat = Material {
-                youngs_modulus_pa: 2.0 * g * (1.0 + nu),
-                poisson: nu,
-            };
-            let p = HertzContact::new(geometry, mat).map_err(|e| e.to_string())?.patch(q);
-            (p.a_m, p.b_m)
-        }
-        _ => {
-            return Err(
-                "give the patch as --a and --b, or the Hertz geometry as --rolling-radius and --rail-radius (and --transverse-radius)".into(),
-            )
-        }
-    };
-    let k = KalkerCoefficients::new(semi_a / semi_b, nu);
+    let (q, patch) = a.patch.resolve()?;
     let model = Polach {
         params,
-        patch: PatchStiffness {
-            a_m: semi_a,
-            b_m: semi_b,
-            shear_modulus_pa: g,
-            c11: k.c11,
-            c22: k.c22,
-            c23: k.c23,
-        },
+        patch,
         regularisation_speed_mps: 0.1,
     };
     let creeps = match (&a.creep, &a.slip_velocity) {
@@ -223,7 +239,7 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
     } else {
         println!(
             "Polach: mu0 = {}, A = {}, B = {} s/m, k_A = {}, k_S = {}; Q = {:.1} kN, a = {:.3} mm, b = {:.3} mm, c11 = {:.4}",
-            params.mu0, params.a_ratio, params.b_spm, params.k_a, params.k_s, q / 1e3, semi_a * 1e3, semi_b * 1e3, k.c11
+            params.mu0, params.a_ratio, params.b_spm, params.k_a, params.k_s, q / 1e3, patch.a_m * 1e3, patch.b_m * 1e3, patch.c11
         );
         println!(
             "{:>10} {:>12} {:>14} {:>12} {:>8} {:>8}",

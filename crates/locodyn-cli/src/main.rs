@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 mod adhesion;
+mod fit;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -58,6 +59,8 @@ enum Command {
     Schema,
     /// Evaluate a wheel-rail adhesion law: Polach's creep-force curve or an empirical mu(V).
     Adhesion(Box<adhesion::AdhesionArgs>),
+    /// Fit Polach's parameters (mu0, A, B, k_A, k_S) to measured adhesion-creep points.
+    FitAdhesion(Box<fit::FitArgs>),
 }
 
 fn main() -> ExitCode {
@@ -74,6 +77,13 @@ fn main() -> ExitCode {
             overrides,
         } => cmd_check(&scenario, &overrides.set),
         Command::Adhesion(args) => match adhesion::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(1)
+            }
+        },
+        Command::FitAdhesion(args) => match fit::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("error: {e}");

@@ -225,3 +225,74 @@ fn adhesion_json_reproduces_the_polach_reference_table() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--wheel-load"));
 }
+
+#[test]
+fn fit_adhesion_recovers_a_curve_and_locates_bad_cells() {
+    let dir = temp_dir("fit");
+    // Polach's wet set at 36 km/h on the Eurosprinter contact, written by `adhesion --json`.
+    let o = locodyn()
+        .args([
+            "adhesion",
+            "--json",
+            "--a",
+            "6.304 mm",
+            "--b",
+            "12.61 mm",
+            "--shear-modulus",
+            "82 GPa",
+            "--wheel-load",
+            "106.7 kN",
+            "--speed",
+            "36 km/h",
+            "--preset",
+            "wet",
+        ])
+        .output()
+        .unwrap();
+    let pts: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let mut csv = String::from("slip_velocity_mps,force_over_load\n");
+    for p in pts.as_array().unwrap() {
+        csv += &format!("{},{}\n", p["slip_velocity_mps"], p["force_over_load"]);
+    }
+    let file = dir.join("wet.csv");
+    std::fs::write(&file, &csv).unwrap();
+    let patch = [
+        "--a",
+        "6.304 mm",
+        "--b",
+        "12.61 mm",
+        "--shear-modulus",
+        "82 GPa",
+        "--wheel-load",
+        "106.7 kN",
+    ];
+    let o = locodyn()
+        .arg("fit-adhesion")
+        .arg(&file)
+        .args(patch)
+        .args(["--speed", "10 m/s", "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for (k, v) in [
+        ("mu0", 0.30),
+        ("a_ratio", 0.40),
+        ("b_spm", 0.20),
+        ("k_a", 0.30),
+        ("k_s", 0.10),
+    ] {
+        let got = r[k]["value"].as_f64().unwrap();
+        assert!((got - v).abs() < 1e-4, "{k}: {got}");
+    }
+    std::fs::write(&file, csv.replacen("\n0", "\nabc", 1)).unwrap();
+    let o = locodyn()
+        .arg("fit-adhesion")
+        .arg(&file)
+        .args(patch)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("wet.csv:2:1"), "{err}");
+}

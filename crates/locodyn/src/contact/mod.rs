@@ -2,6 +2,7 @@
 //! with falling friction, and empirical adhesion limits.
 
 pub mod curve;
+pub mod fit;
 pub mod hertz;
 pub mod kalker;
 pub mod laws;
