@@ -42,6 +42,9 @@ pub struct AdhesionArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Draw the curve(s) into FILE.png or FILE.svg.
+    #[arg(long)]
+    plot: Option<std::path::PathBuf>,
     /// Polach's coefficient of a hyperbolic law mu0/(1 + k V), per km/h.
     #[arg(long, default_value = "0.0")]
     k_per_kmh: f64,
@@ -175,6 +178,20 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
             .iter()
             .map(|&v| (v, law.mu(v), law.mu(v) * q))
             .collect();
+        if let Some(file) = &a.plot {
+            let pts: Vec<(f64, f64)> = (0..=100)
+                .map(|i| {
+                    let v = speeds.iter().copied().fold(0.0, f64::max).max(1.0) * i as f64 / 100.0;
+                    (v * 3.6, law.mu(v))
+                })
+                .collect();
+            let s = [crate::plot::Series {
+                name: a.model.clone(),
+                points: &pts,
+                markers: false,
+            }];
+            crate::plot::line_chart(file, "Adhesion limit", "speed [km/h]", "mu [-]", &s, false)?;
+        }
         if a.json {
             let j: Vec<_> = rows
                 .iter()
@@ -227,6 +244,32 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
         None => Vec::new(),
     };
     let points = contact::polach_curve(&model, q, &speeds, &creeps, &slips);
+    if let Some(file) = &a.plot {
+        let per_speed: Vec<(f64, Vec<(f64, f64)>)> = speeds
+            .iter()
+            .map(|&v| {
+                let pts = points
+                    .iter()
+                    .filter(|p| p.speed_mps == v)
+                    .map(|p| (p.creep, p.force_over_load))
+                    .collect();
+                (v, pts)
+            })
+            .collect();
+        let series: Vec<crate::plot::Series> = per_speed
+            .iter()
+            .map(|(v, pts)| crate::plot::Series {
+                name: format!("{:.0} km/h", v * 3.6),
+                points: pts,
+                markers: false,
+            })
+            .collect();
+        let title = format!(
+            "Polach: mu0 = {}, A = {}, B = {} s/m, kA = {}, kS = {}",
+            params.mu0, params.a_ratio, params.b_spm, params.k_a, params.k_s
+        );
+        crate::plot::line_chart(file, &title, "creep s [-]", "F/Q [-]", &series, true)?;
+    }
     if a.json {
         let j: Vec<_> = points
             .iter()

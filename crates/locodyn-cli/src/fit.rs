@@ -26,6 +26,9 @@ pub struct FitArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// Draw the data and the fitted curves into FILE.png or FILE.svg.
+    #[arg(long)]
+    plot: Option<PathBuf>,
 }
 
 /// Reads the points; errors name the file, line and column.
@@ -139,8 +142,68 @@ pub fn run(a: &FitArgs) -> Result<(), String> {
             println!("  {name:<8} = {:>10.5} ± {:.5}", values[k], r.std_errors[k]);
         }
     }
+    if let Some(file) = &a.plot {
+        plot_fit(file, &points, &r.params, patch)?;
+    }
     if !r.converged {
         return Err(format!("the fit did not converge: {}", r.termination));
     }
     Ok(())
+}
+
+/// Data as markers and the fitted curve as a line, for each speed in the data.
+fn plot_fit(
+    file: &std::path::Path,
+    points: &[FitPoint],
+    params: &PolachParameters,
+    patch: locodyn::contact::PatchStiffness,
+) -> Result<(), String> {
+    let mut speeds: Vec<f64> = points.iter().map(|p| p.speed_mps).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let model = locodyn::contact::Polach {
+        params: *params,
+        patch,
+        regularisation_speed_mps: 1e-6,
+    };
+    let (s_min, s_max) = points.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
+        (lo.min(p.creep.max(1e-7)), hi.max(p.creep))
+    });
+    let mut data = Vec::new();
+    let mut fitted = Vec::new();
+    for &v in &speeds {
+        let here: Vec<&FitPoint> = points.iter().filter(|p| p.speed_mps == v).collect();
+        let q = here[0].wheel_load_n;
+        data.push(
+            here.iter()
+                .map(|p| (p.creep, p.force_over_load))
+                .collect::<Vec<_>>(),
+        );
+        fitted.push(
+            (0..=200)
+                .map(|i| {
+                    let s = s_min * (s_max / s_min).powf(i as f64 / 200.0);
+                    (s, model.longitudinal(q, s * v, v, 1.0) / q)
+                })
+                .collect::<Vec<_>>(),
+        );
+    }
+    let mut series = Vec::new();
+    for (k, &v) in speeds.iter().enumerate() {
+        series.push(crate::plot::Series {
+            name: format!("measured, {:.0} km/h", v * 3.6),
+            points: &data[k],
+            markers: true,
+        });
+        series.push(crate::plot::Series {
+            name: format!("fit, {:.0} km/h", v * 3.6),
+            points: &fitted[k],
+            markers: false,
+        });
+    }
+    let title = format!(
+        "Polach fit: mu0 = {:.3}, A = {:.3}, B = {:.3} s/m, kA = {:.3}, kS = {:.3}",
+        params.mu0, params.a_ratio, params.b_spm, params.k_a, params.k_s
+    );
+    crate::plot::line_chart(file, &title, "creep s [-]", "F/Q [-]", &series, true)
 }

@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 
 mod adhesion;
 mod fit;
+mod plot;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};

@@ -296,3 +296,44 @@ fn fit_adhesion_recovers_a_curve_and_locates_bad_cells() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("wet.csv:2:1"), "{err}");
 }
+
+#[test]
+fn adhesion_plots_png_and_svg_and_rejects_other_extensions() {
+    let dir = temp_dir("plot");
+    let base = [
+        "adhesion",
+        "--a",
+        "6 mm",
+        "--b",
+        "6 mm",
+        "--speed",
+        "36 km/h, 100 km/h",
+        "--plot",
+    ];
+    let png = dir.join("curve.png");
+    let o = locodyn().args(base).arg(&png).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(
+        bytes.len() > 20_000,
+        "a blank PNG would compress to a few kB: {}",
+        bytes.len()
+    );
+    let svg = dir.join("curve.svg");
+    assert!(locodyn()
+        .args(base)
+        .arg(&svg)
+        .output()
+        .unwrap()
+        .status
+        .success());
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("<svg") && text.contains("36 km/h") && text.contains("polyline"));
+    let o = locodyn()
+        .args(base)
+        .arg(dir.join("curve.jpg"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+}
