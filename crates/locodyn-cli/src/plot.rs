@@ -93,7 +93,7 @@ where
             y1 = y1.max(y);
         }
     }
-    if !(x0 < x1) {
+    if x0 >= x1 || !x0.is_finite() || !x1.is_finite() {
         return Err("nothing to plot: no finite points".into());
     }
     let pad = 0.05 * (y1 - y0).max(1e-12);
