@@ -2,15 +2,16 @@
 
 use clap::Args;
 use locodyn::contact::{
-    self, AdhesionLaw, ContactGeometry, HertzContact, KalkerCoefficients, Material, PatchStiffness,
-    Polach, PolachParameters,
+    self, AdhesionLaw, ContactGeometry, ContactLaw, FrictionCurve, HertzContact,
+    KalkerCoefficients, Material, PatchStiffness, Polach, PolachParameters,
 };
-use locodyn::units::{parse_quantity, Expect};
+use locodyn::units::Expect;
 use serde_json::json;
 
 #[derive(Args)]
 pub struct AdhesionArgs {
-    /// polach, curtius-kniffler, kother, nouvion, hyperbolic, tbt-ss, tbt-df4
+    /// polach, curve (seed-000 tabulated), curtius-kniffler, kother, nouvion, hyperbolic,
+    /// tbt-ss, tbt-df4
     #[arg(long, default_value = "polach")]
     model: String,
     /// Polach parameter set: dry or wet (single parameters below override it).
@@ -42,6 +43,19 @@ pub struct AdhesionArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Read the contact law from the [contact] section of a TOML file (a snippet or a whole
+    /// scenario) instead of the flags.
+    #[arg(long)]
+    contact: Option<std::path::PathBuf>,
+    /// With --model curve: the seed-000 curve, dry or wet.
+    #[arg(long, default_value = "dry")]
+    curve: String,
+    /// With --model curve: scale factor on mu.
+    #[arg(long, default_value = "1")]
+    scale: String,
+    /// With --model curve: stretch of the slip-velocity argument.
+    #[arg(long, default_value = "1")]
+    stretch: String,
     /// Draw the curve(s) into FILE.png or FILE.svg.
     #[arg(long)]
     plot: Option<std::path::PathBuf>,
@@ -138,9 +152,25 @@ const PRESSURE: Expect = Expect {
     what: "modulus",
 };
 
+/// One line naming the law and its parameters.
+fn describe(law: &ContactLaw) -> String {
+    match law {
+        ContactLaw::Polach { model, .. } => {
+            let (p, pa) = (model.params, model.patch);
+            format!(
+                "Polach: mu0 = {}, A = {}, B = {} s/m, kA = {}, kS = {}, a = {:.3} mm, b = {:.3} mm, c11 = {:.4}",
+                p.mu0, p.a_ratio, p.b_spm, p.k_a, p.k_s, pa.a_m * 1e3, pa.b_m * 1e3, pa.c11
+            )
+        }
+        ContactLaw::Curve(c) => format!(
+            "Tabulated curve: scale = {}, stretch = {}",
+            c.scale, c.stretch
+        ),
+    }
+}
+
 pub fn quantity(name: &str, text: &str, e: Expect) -> Result<f64, String> {
-    parse_quantity(text)
-        .and_then(|q| e.check(q))
+    e.parse(text)
         .map_err(|err| format!("--{name} {text:?}: {err}"))
 }
 
@@ -154,7 +184,7 @@ pub fn list(name: &str, text: &str, e: Expect) -> Result<Vec<f64>, String> {
 pub fn run(a: &AdhesionArgs) -> Result<(), String> {
     let speeds = list("speed", &a.speed, Expect::SPEED)?;
     let empirical = match a.model.as_str() {
-        "polach" => None,
+        "polach" | "curve" => None,
         "curtius-kniffler" => Some(AdhesionLaw::CurtiusKniffler),
         "kother" => Some(AdhesionLaw::Kother),
         "nouvion" => Some(AdhesionLaw::Nouvion {
@@ -168,7 +198,7 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
         "tbt-df4" => Some(AdhesionLaw::TbtDf4),
         other => {
             return Err(format!(
-                "--model {other}: unknown; one of polach, curtius-kniffler, kother, nouvion, hyperbolic, tbt-ss, tbt-df4"
+                "--model {other}: unknown; one of polach, curve, curtius-kniffler, kother, nouvion, hyperbolic, tbt-ss, tbt-df4"
             ))
         }
     };
@@ -206,31 +236,67 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
         }
         return Ok(());
     }
-    let mut params = match a.preset.as_str() {
-        "dry" => PolachParameters::DRY,
-        "wet" => PolachParameters::WET,
-        other => return Err(format!("--preset {other}: unknown; dry or wet")),
-    };
-    if let Some(t) = &a.mu0 {
-        params.mu0 = quantity("mu0", t, Expect::RATIO)?;
-    }
-    if let Some(t) = &a.a_ratio {
-        params.a_ratio = quantity("a-ratio", t, Expect::RATIO)?;
-    }
-    if let Some(t) = &a.b_decay {
-        params.b_spm = quantity("b-decay", t, DECAY)?;
-    }
-    if let Some(t) = &a.k_a {
-        params.k_a = quantity("k-a", t, Expect::RATIO)?;
-    }
-    if let Some(t) = &a.k_s {
-        params.k_s = quantity("k-s", t, Expect::RATIO)?;
-    }
-    let (q, patch) = a.patch.resolve()?;
-    let model = Polach {
-        params,
-        patch,
-        regularisation_speed_mps: 0.1,
+    let (q, law) = if let Some(file) = &a.contact {
+        let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+        let law = locodyn::scenario::load_contact(&file.display().to_string(), &text).map_err(
+            |errs| {
+                errs.iter()
+                    .map(|e| e.to_string())
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            },
+        )?;
+        (
+            quantity("wheel-load", &a.patch.wheel_load, Expect::FORCE)?,
+            law,
+        )
+    } else if a.model == "curve" {
+        let mut c = match a.curve.as_str() {
+            "dry" => FrictionCurve::seed000_dry(),
+            "wet" => FrictionCurve::seed000_wet(),
+            other => return Err(format!("--curve {other}: unknown; dry or wet")),
+        };
+        c.scale = quantity("scale", &a.scale, Expect::RATIO)?;
+        c.stretch = quantity("stretch", &a.stretch, Expect::RATIO)?;
+        (
+            quantity("wheel-load", &a.patch.wheel_load, Expect::FORCE)?,
+            ContactLaw::Curve(c),
+        )
+    } else {
+        let mut params = match a.preset.as_str() {
+            "dry" => PolachParameters::DRY,
+            "wet" => PolachParameters::WET,
+            other => return Err(format!("--preset {other}: unknown; dry or wet")),
+        };
+        if let Some(t) = &a.mu0 {
+            params.mu0 = quantity("mu0", t, Expect::RATIO)?;
+        }
+        if let Some(t) = &a.a_ratio {
+            params.a_ratio = quantity("a-ratio", t, Expect::RATIO)?;
+        }
+        if let Some(t) = &a.b_decay {
+            params.b_spm = quantity("b-decay", t, DECAY)?;
+        }
+        if let Some(t) = &a.k_a {
+            params.k_a = quantity("k-a", t, Expect::RATIO)?;
+        }
+        if let Some(t) = &a.k_s {
+            params.k_s = quantity("k-s", t, Expect::RATIO)?;
+        }
+        let (q, patch) = a.patch.resolve()?;
+        let model = Polach {
+            params,
+            patch,
+            regularisation_speed_mps: 0.1,
+        };
+        (
+            q,
+            ContactLaw::Polach {
+                model,
+                hertz: None,
+                reference_load_n: q,
+            },
+        )
     };
     let creeps = match (&a.creep, &a.slip_velocity) {
         (Some(c), _) => list("creep", c, Expect::RATIO)?,
@@ -243,7 +309,7 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
         Some(w) => list("slip-velocity", w, Expect::SPEED)?,
         None => Vec::new(),
     };
-    let points = contact::polach_curve(&model, q, &speeds, &creeps, &slips);
+    let points = contact::curve_points(&law, q, &speeds, &creeps, &slips);
     if let Some(file) = &a.plot {
         let per_speed: Vec<(f64, Vec<(f64, f64)>)> = speeds
             .iter()
@@ -264,11 +330,14 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
                 markers: false,
             })
             .collect();
-        let title = format!(
-            "Polach: mu0 = {}, A = {}, B = {} s/m, kA = {}, kS = {}",
-            params.mu0, params.a_ratio, params.b_spm, params.k_a, params.k_s
-        );
-        crate::plot::line_chart(file, &title, "creep s [-]", "F/Q [-]", &series, true)?;
+        crate::plot::line_chart(
+            file,
+            &describe(&law),
+            "creep s [-]",
+            "F/Q [-]",
+            &series,
+            true,
+        )?;
     }
     if a.json {
         let j: Vec<_> = points
@@ -280,10 +349,7 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
             .collect();
         println!("{}", serde_json::to_string_pretty(&j).expect("json"));
     } else {
-        println!(
-            "Polach: mu0 = {}, A = {}, B = {} s/m, k_A = {}, k_S = {}; Q = {:.1} kN, a = {:.3} mm, b = {:.3} mm, c11 = {:.4}",
-            params.mu0, params.a_ratio, params.b_spm, params.k_a, params.k_s, q / 1e3, patch.a_m * 1e3, patch.b_m * 1e3, patch.c11
-        );
+        println!("{}; Q = {:.1} kN", describe(&law), q / 1e3);
         println!(
             "{:>10} {:>12} {:>14} {:>12} {:>8} {:>8}",
             "speed_km/h", "creep", "slip_m/s", "force_kN", "F/Q", "mu"

@@ -29,6 +29,9 @@ pub struct FitArgs {
     /// Draw the data and the fitted curves into FILE.png or FILE.svg.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Write the fitted law as a scenario [contact] section to FILE.toml.
+    #[arg(long)]
+    snippet: Option<PathBuf>,
 }
 
 /// Reads the points; errors name the file, line and column.
@@ -144,6 +147,35 @@ pub fn run(a: &FitArgs) -> Result<(), String> {
     }
     if let Some(file) = &a.plot {
         plot_fit(file, &points, &r.params, patch)?;
+    }
+    if let Some(file) = &a.snippet {
+        let p = &r.params;
+        let text = format!(
+            "# Polach parameters fitted by `locodyn fit-adhesion` to {} ({} points, rms of F/Q {:.5}).\n\
+             # Standard errors: mu0 {:.2e}, a_ratio {:.2e}, b {:.2e} s/m, k_a {:.2e}, k_s {:.2e}.\n\
+             [contact]\nmodel = \"polach\"\nmu0 = {}\na_ratio = {}\nb = \"{} s/m\"\nk_a = {}\nk_s = {}\n\
+             semi_axes = {{ a = \"{} m\", b = \"{} m\" }}\nreference_load = \"{} N\"\n\
+             shear_modulus = \"{} Pa\"\nc11 = {}\n",
+            a.data.display(),
+            points.len(),
+            r.rms,
+            r.std_errors[0],
+            r.std_errors[1],
+            r.std_errors[2],
+            r.std_errors[3],
+            r.std_errors[4],
+            p.mu0,
+            p.a_ratio,
+            p.b_spm,
+            p.k_a,
+            p.k_s,
+            patch.a_m,
+            patch.b_m,
+            q,
+            patch.shear_modulus_pa,
+            patch.c11
+        );
+        std::fs::write(file, text).map_err(|e| format!("{}: {e}", file.display()))?;
     }
     if !r.converged {
         return Err(format!("the fit did not converge: {}", r.termination));

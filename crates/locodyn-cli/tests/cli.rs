@@ -337,3 +337,81 @@ fn adhesion_plots_png_and_svg_and_rejects_other_extensions() {
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
 }
+
+#[test]
+fn a_fitted_snippet_feeds_adhesion_and_the_curve_model_runs() {
+    let dir = temp_dir("snippet");
+    let mut csv = String::from("creep,force_over_load\n");
+    // Reference §1.5, dry set at 36 km/h on the Eurosprinter contact.
+    for (s, f) in [
+        (0.001, 0.1484),
+        (0.002, 0.2487),
+        (0.005, 0.3535),
+        (0.01, 0.4074),
+        (0.02, 0.4463),
+        (0.05, 0.4416),
+        (0.1, 0.3925),
+        (0.2, 0.3167),
+    ] {
+        csv += &format!("{s},{f}\n");
+    }
+    let data = dir.join("dry.csv");
+    std::fs::write(&data, csv).unwrap();
+    let snippet = dir.join("contact.toml");
+    let o = locodyn()
+        .arg("fit-adhesion")
+        .arg(&data)
+        .args([
+            "--a",
+            "6.304 mm",
+            "--b",
+            "12.61 mm",
+            "--shear-modulus",
+            "82 GPa",
+            "--wheel-load",
+            "106.7 kN",
+        ])
+        .args(["--speed", "36 km/h", "--snippet"])
+        .arg(&snippet)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = locodyn()
+        .args([
+            "adhesion",
+            "--json",
+            "--wheel-load",
+            "106.7 kN",
+            "--speed",
+            "36 km/h",
+            "--creep",
+            "0.01,0.1",
+            "--contact",
+        ])
+        .arg(&snippet)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let pts: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // The four-digit table is fitted to its rounding.
+    assert!((pts[0]["force_over_load"].as_f64().unwrap() - 0.4074).abs() < 5e-4);
+    assert!((pts[1]["force_over_load"].as_f64().unwrap() - 0.3925).abs() < 5e-4);
+    // The seed-000 dry curve through its calibration points, bare numbers in SI.
+    let o = locodyn()
+        .args([
+            "adhesion",
+            "--json",
+            "--model",
+            "curve",
+            "--slip-velocity",
+            "0.01,0.22",
+            "--speed",
+            "3 m/s",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let pts: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!((pts[0]["mu"].as_f64().unwrap() - 0.218).abs() < 1e-12);
+    assert!((pts[1]["mu"].as_f64().unwrap() - 0.417).abs() < 1e-12);
+}

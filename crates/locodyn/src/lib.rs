@@ -6,6 +6,7 @@
 //! [`summary::Summary`] collects the figures a run reports.
 
 pub mod contact;
+pub mod interp;
 pub mod real;
 pub mod resistance;
 pub mod scenario;

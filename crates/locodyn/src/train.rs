@@ -16,7 +16,7 @@
 //! its breakaway resistance creeps at v = v_0 atanh(F/R), a few mm/s, instead of the set-valued
 //! static friction, and the right-hand side stays Lipschitz for the implicit solvers.
 
-use crate::contact::{AdhesionLaw, AxleRole, RailCondition};
+use crate::contact::{AdhesionLaw, AxleRole, PeakTable, RailCondition};
 use crate::real::{min, Real};
 use crate::resistance::{Resistance, StartingResistance};
 use crate::track::{CurveResistance, Track};
@@ -38,6 +38,25 @@ pub struct TractionCharacteristic {
     pub adhesion: Option<AdhesionLimit>,
 }
 
+/// Where the adhesion coefficient μ(V) of a limit comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AdhesionSource {
+    /// An empirical law μ(V).
+    Empirical(AdhesionLaw),
+    /// The peak of the scenario's contact law at each speed, tabulated at set-up.
+    ContactPeak(PeakTable),
+}
+
+impl AdhesionSource {
+    #[inline]
+    pub fn mu<S: Real>(&self, speed_mps: S) -> S {
+        match self {
+            AdhesionSource::Empirical(l) => l.mu(speed_mps),
+            AdhesionSource::ContactPeak(t) => t.mu(speed_mps),
+        }
+    }
+}
+
 /// Adhesion limit of a traction unit's driven axles (an ideal slip control: the force never
 /// exceeds what the rail gives):
 ///
@@ -48,7 +67,7 @@ pub struct TractionCharacteristic {
 /// (k_m m in seed 003).
 #[derive(Clone, Debug, PartialEq)]
 pub struct AdhesionLimit {
-    pub law: AdhesionLaw,
+    pub law: AdhesionSource,
     pub adhesive_mass_kg: f64,
     pub axles: usize,
 }

@@ -160,6 +160,16 @@ expect_consts! {
 }
 
 impl Expect {
+    /// Parses a value for this field: a bare number is taken in SI (as in a scenario file),
+    /// anything else must carry a unit of the expected dimension.
+    pub fn parse(&self, text: &str) -> Result<f64, UnitError> {
+        let q = parse_quantity(text)?;
+        if split_number(text.trim()).is_some_and(|(_, rest)| rest.trim().is_empty()) {
+            return Ok(q.value);
+        }
+        self.check(q)
+    }
+
     /// Checks a parsed quantity against this expectation and returns its SI value.
     pub fn check(&self, q: Quantity) -> Result<f64, UnitError> {
         if q.dim == self.dim {
@@ -630,6 +640,14 @@ mod tests {
         assert_relative_eq!(si("304 kip", Expect::FORCE), 304e3 * LBF_N);
         assert_relative_eq!(si("2 min", Expect::TIME), 120.0);
         assert_relative_eq!(si("1 mi/h", Expect::SPEED), 0.44704);
+    }
+
+    #[test]
+    fn bare_numbers_are_si_of_the_expected_dimension() {
+        assert_eq!(Expect::SPEED.parse("0.22"), Ok(0.22));
+        assert_eq!(Expect::SPEED.parse(" 1e-2 "), Ok(0.01));
+        assert!(Expect::SPEED.parse("0.22 %").is_err());
+        assert_relative_eq!(Expect::SPEED.parse("36 km/h").unwrap(), 10.0);
     }
 
     #[test]

@@ -476,3 +476,48 @@ interval = "0.5 s"
     let f0 = r.series.column("adhesion_limit_n").unwrap()[0];
     assert!((f0 - full * 0.30 / 0.55).abs() < 1e-6 * full, "{f0}");
 }
+
+/// `polach_peak`: the adhesion limit is the peak of the scenario's Polach law at each speed.
+#[test]
+fn polach_peak_adhesion_limit_uses_the_contact_section() {
+    let text = r#"
+[contact]
+model = "polach"
+mu0 = 0.4
+a_ratio = 0.4
+b = "0.6 s/m"
+k_a = 1.0
+k_s = 0.4
+semi_axes = { a = "6 mm", b = "6 mm" }
+shear_modulus = "80 GPa"
+c11 = 4.12
+[vehicles.loco]
+mass = "84 t"
+length = "17 m"
+traction = { max_force = "600 kN", adhesion = { law = "polach_peak", axles = 4 } }
+[train]
+consist = ["loco"]
+initial_speed = "60 km/h"
+curve_resistance = "none"
+[stop]
+time = "2 s"
+[output]
+interval = "1 s"
+"#;
+    let sc = scenario(text, &[]);
+    let r = run(&sc);
+    let v = r.series.column("v_mps").unwrap();
+    let f = r.series.column("adhesion_limit_n").unwrap();
+    let law = sc.contact.as_ref().unwrap();
+    let q = 84e3 * 9.81 / 8.0;
+    for (vi, fi) in v.iter().zip(f) {
+        let peak = law.peak_force_over_load(q, *vi);
+        assert!(
+            (fi - peak * 84e3 * 9.81).abs() < 1e-4 * fi,
+            "{vi}: {fi} vs {}",
+            peak * 84e3 * 9.81
+        );
+        // Falling friction: the peak lies below mu0 = 0.4.
+        assert!(peak > 0.25 && peak < 0.4, "{peak}");
+    }
+}

@@ -302,3 +302,33 @@ fn rail_condition_blocks_are_validated() {
         Some("did you mean \"wet\"?")
     );
 }
+
+#[test]
+fn contact_sections_are_validated() {
+    let curve =
+        "[contact]\nmodel = \"curve\"\ncurve = \"seed000_dry\"\nstretch = 1.2\nscale = 1.77\n";
+    match scenario::load_contact("c.toml", curve).unwrap() {
+        locodyn::contact::ContactLaw::Curve(c) => assert_eq!((c.scale, c.stretch), (1.77, 1.2)),
+        other => panic!("{other:?}"),
+    }
+    // A Polach key on a curve model is an error, as is a patch given twice.
+    let e = scenario::load_contact("c.toml", &format!("{curve}mu0 = 0.3\n")).unwrap_err();
+    assert!(
+        e[0].message
+            .contains("`contact.mu0` is not used by the curve"),
+        "{e:?}"
+    );
+    let both = "[contact]\nmodel = \"polach\"\nsemi_axes = { a = \"6 mm\", b = \"6 mm\" }\nhertz = { rolling_radius = \"0.625 m\", rail_radius = \"0.3 m\" }\n";
+    let e = scenario::load_contact("c.toml", both).unwrap_err();
+    assert!(
+        e[0].message
+            .contains("exactly one of `semi_axes` or `hertz`"),
+        "{e:?}"
+    );
+    // The Hertz geometry needs the load it refers to.
+    let hz = "[contact]\nmodel = \"polach\"\nhertz = { rolling_radius = \"0.625 m\", rail_radius = \"0.3 m\" }\n";
+    let e = scenario::load_contact("c.toml", hz).unwrap_err();
+    assert!(e[0].message.contains("reference_load"), "{e:?}");
+    let ok = format!("{hz}reference_load = \"100 kN\"\n");
+    assert!(scenario::load_contact("c.toml", &ok).is_ok());
+}

@@ -2,7 +2,7 @@
 //! with μ a function of the relative (slip) velocity Δv between wheel and rail.
 //!
 //! The table is interpolated by a monotone piecewise-cubic Hermite interpolant
-//! (Fritsch-Carlson), so the curve is C¹ (the implicit solvers see a continuous slope) and keeps
+//! ([`MonotoneCubic`], Fritsch-Carlson), so the curve is C¹ (the implicit solvers see a continuous slope) and keeps
 //! the shape of the data (no overshoot at the peak, the falling branch stays falling). The curve
 //! is odd in Δv, zero at Δv = 0 and constant beyond the last point.
 //!
@@ -10,15 +10,13 @@
 //! a scale factor k = (T_i/N_i)/μ(Δv_i) from one measured point, and a stretch of the argument,
 //! μ_mod(Δv) = k μ(c Δv) (c = 1.2 and 2 for its wheelsets 1 and 2).
 
+use crate::interp::MonotoneCubic;
 use crate::real::Real;
 
 /// A friction-slip curve from points (Δv [m/s] ≥ 0, μ), interpolated monotonically.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrictionCurve {
-    dv: Vec<f64>,
-    mu: Vec<f64>,
-    /// Hermite slopes dμ/dΔv at the points.
-    slope: Vec<f64>,
+    table: MonotoneCubic,
     /// Scale factor on μ.
     pub scale: f64,
     /// Stretch of the argument: μ is read at stretch × Δv.
@@ -29,7 +27,7 @@ pub struct FrictionCurve {
 #[derive(Clone, Debug, PartialEq)]
 pub enum CurveError {
     TooFewPoints,
-    /// Δv must start at 0 with μ = 0 and increase strictly (index of the offending point).
+    /// Δv must increase strictly (index of the offending point).
     NotIncreasing(usize),
     StartNotAtZero,
     NegativeFriction(usize),
@@ -56,38 +54,12 @@ impl FrictionCurve {
         if points[0] != (0.0, 0.0) {
             return Err(CurveError::StartNotAtZero);
         }
-        for (i, w) in points.windows(2).enumerate() {
-            if w[1].0 <= w[0].0 {
-                return Err(CurveError::NotIncreasing(i + 1));
-            }
-            if w[1].1 < 0.0 {
-                return Err(CurveError::NegativeFriction(i + 1));
-            }
+        if let Some(i) = points.iter().position(|p| p.1 < 0.0) {
+            return Err(CurveError::NegativeFriction(i));
         }
-        let dv: Vec<f64> = points.iter().map(|p| p.0).collect();
-        let mu: Vec<f64> = points.iter().map(|p| p.1).collect();
-        let n = dv.len();
-        let secant: Vec<f64> = (0..n - 1)
-            .map(|i| (mu[i + 1] - mu[i]) / (dv[i + 1] - dv[i]))
-            .collect();
-        // Fritsch-Carlson: harmonic-mean interior slopes, zero at a local extremum.
-        let mut slope = vec![0.0; n];
-        slope[0] = secant[0];
-        slope[n - 1] = 0.0; // the curve continues flat beyond the table
-        for i in 1..n - 1 {
-            let (a, b) = (secant[i - 1], secant[i]);
-            slope[i] = if a * b <= 0.0 {
-                0.0
-            } else {
-                let (h0, h1) = (dv[i] - dv[i - 1], dv[i + 1] - dv[i]);
-                let (w1, w2) = (2.0 * h1 + h0, h1 + 2.0 * h0);
-                (w1 + w2) / (w1 / a + w2 / b)
-            };
-        }
+        let table = MonotoneCubic::new(points).map_err(CurveError::NotIncreasing)?;
         Ok(FrictionCurve {
-            dv,
-            mu,
-            slope,
+            table,
             scale: 1.0,
             stretch: 1.0,
         })
@@ -95,36 +67,13 @@ impl FrictionCurve {
 
     /// The table as given.
     pub fn points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
-        self.dv.iter().copied().zip(self.mu.iter().copied())
-    }
-
-    /// The unscaled, unstretched curve at |Δv|.
-    #[inline]
-    fn base<S: Real>(&self, x: S) -> S {
-        let xr = x.re();
-        let n = self.dv.len();
-        if xr >= self.dv[n - 1] {
-            return S::from(self.mu[n - 1]);
-        }
-        let i = self.dv.partition_point(|&d| d <= xr).saturating_sub(1);
-        let h = self.dv[i + 1] - self.dv[i];
-        let t = (x - self.dv[i]) / h;
-        let t2 = t * t;
-        let t3 = t2 * t;
-        let h00 = t3 * 2.0 - t2 * 3.0 + 1.0;
-        let h10 = t3 - t2 * 2.0 + t;
-        let h01 = t3 * -2.0 + t2 * 3.0;
-        let h11 = t3 - t2;
-        h00 * self.mu[i]
-            + h10 * (h * self.slope[i])
-            + h01 * self.mu[i + 1]
-            + h11 * (h * self.slope[i + 1])
+        self.table.points()
     }
 
     /// μ_mod(Δv) = scale · μ(stretch · |Δv|), signed with Δv.
     #[inline]
     pub fn mu<S: Real>(&self, slip_velocity: S) -> S {
-        let m = self.base(slip_velocity.abs() * self.stretch) * self.scale;
+        let m = self.table.eval(slip_velocity.abs() * self.stretch) * self.scale;
         if slip_velocity.re() < 0.0 {
             -m
         } else {
@@ -140,18 +89,17 @@ impl FrictionCurve {
         force_n: f64,
         wheel_load_n: f64,
     ) -> f64 {
-        (force_n / wheel_load_n) / self.base(slip_velocity_mps.abs() * self.stretch)
+        (force_n / wheel_load_n) / self.table.eval(slip_velocity_mps.abs() * self.stretch)
     }
 
     /// The largest μ of the (scaled) curve and the slip velocity where it occurs.
     pub fn peak(&self) -> (f64, f64) {
-        let (i, &m) = self
-            .mu
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(b.1))
+        let (dv, m) = self
+            .table
+            .points()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
             .expect("at least three points");
-        (self.dv[i] / self.stretch, m * self.scale)
+        (dv / self.stretch, m * self.scale)
     }
 
     /// Default dry-rail curve (assumed; see docs/models/contact.md, "Seed 000's curves").

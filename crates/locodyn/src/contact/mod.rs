@@ -28,9 +28,10 @@ pub struct CurvePoint {
     pub force_over_load: f64,
 }
 
-/// Polach's curve at the given speeds and creeps (or slip velocities): every combination.
-pub fn polach_curve(
-    model: &Polach,
+/// A contact law's curve at the given speeds and creeps (or slip velocities): every
+/// combination.
+pub fn curve_points(
+    law: &ContactLaw,
     wheel_load_n: f64,
     speeds_mps: &[f64],
     creeps: &[f64],
@@ -38,22 +39,134 @@ pub fn polach_curve(
 ) -> Vec<CurvePoint> {
     let mut out = Vec::new();
     for &v in speeds_mps {
-        let v_ref = polach::reference_speed(v, model.regularisation_speed_mps);
+        let v_ref = match law {
+            ContactLaw::Polach { model, .. } => {
+                polach::reference_speed(v, model.regularisation_speed_mps)
+            }
+            ContactLaw::Curve(_) => v.abs(),
+        };
         let pairs = creeps
             .iter()
             .map(|&s| (s, s * v_ref))
             .chain(slip_velocities_mps.iter().map(|&w| (w / v_ref, w)));
         for (s, w) in pairs {
-            let f = model.longitudinal(wheel_load_n, w, v, 1.0);
+            let f = law.longitudinal(wheel_load_n, w, v, 1.0);
             out.push(CurvePoint {
                 speed_mps: v,
                 creep: s,
                 slip_velocity_mps: w,
                 force_n: f,
-                mu: model.params.friction(w),
+                mu: law.friction(w),
                 force_over_load: f / wheel_load_n,
             });
         }
     }
     out
+}
+
+/// The wheel-rail contact law of a scenario's wheels.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ContactLaw {
+    /// Polach's creep force. With a Hertz geometry the semi-axes follow the wheel load,
+    /// a, b ∝ Q^(1/3); otherwise they stay those given at the reference load.
+    Polach {
+        model: Polach,
+        hertz: Option<HertzContact>,
+        reference_load_n: f64,
+    },
+    /// Seed 000's T = μ(Δv) N with a tabulated curve.
+    Curve(FrictionCurve),
+}
+
+impl ContactLaw {
+    /// Longitudinal creep force [N] at wheel load Q, slip velocity w and speed v, the friction
+    /// scaled by `mu_scale` (the rail condition).
+    #[inline]
+    pub fn longitudinal<S: crate::real::Real>(
+        &self,
+        wheel_load_n: S,
+        slip_velocity: S,
+        speed: S,
+        mu_scale: f64,
+    ) -> S {
+        match self {
+            ContactLaw::Polach {
+                model,
+                hertz,
+                reference_load_n,
+            } => {
+                if hertz.is_some() && wheel_load_n.re() > 0.0 {
+                    let r = (wheel_load_n.re() / reference_load_n).cbrt();
+                    let mut m = *model;
+                    m.patch.a_m *= r;
+                    m.patch.b_m *= r;
+                    m.longitudinal(wheel_load_n, slip_velocity, speed, mu_scale)
+                } else {
+                    model.longitudinal(wheel_load_n, slip_velocity, speed, mu_scale)
+                }
+            }
+            ContactLaw::Curve(c) => c.mu(slip_velocity) * mu_scale * wheel_load_n,
+        }
+    }
+
+    /// The friction coefficient of the law at slip velocity w: Polach's μ(w), or the curve.
+    pub fn friction(&self, slip_velocity: f64) -> f64 {
+        match self {
+            ContactLaw::Polach { model, .. } => model.params.friction(slip_velocity),
+            ContactLaw::Curve(c) => c.mu(slip_velocity),
+        }
+    }
+
+    /// The largest F/Q the law gives at speed v and wheel load Q (for an adhesion limit).
+    pub fn peak_force_over_load(&self, wheel_load_n: f64, speed_mps: f64) -> f64 {
+        match self {
+            ContactLaw::Polach { .. } => {
+                let v = speed_mps.abs().max(0.5);
+                // Golden-section search in ln(creep), as Polach::peak, through the load scaling.
+                let f = |ln_s: f64| {
+                    self.longitudinal(wheel_load_n, ln_s.exp() * v, v, 1.0) / wheel_load_n
+                };
+                let (mut lo, mut hi) = ((1e-6f64).ln(), 0.0f64);
+                let r = 0.5 * (5.0f64.sqrt() - 1.0);
+                for _ in 0..120 {
+                    let (x1, x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
+                    if f(x1) < f(x2) {
+                        lo = x1;
+                    } else {
+                        hi = x2;
+                    }
+                }
+                f(0.5 * (lo + hi))
+            }
+            ContactLaw::Curve(c) => c.peak().1,
+        }
+    }
+}
+
+/// μ_max(V): the peak of a contact law tabulated over speed, for the adhesion limit of a
+/// traction unit (`law = "polach_peak"`); below 0.5 m/s the value at 0.5 m/s.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PeakTable {
+    table: crate::interp::MonotoneCubic,
+}
+
+impl PeakTable {
+    /// Tabulates the peak every 0.5 m/s from 0.5 m/s to `max_speed_mps`.
+    pub fn new(law: &ContactLaw, wheel_load_n: f64, max_speed_mps: f64) -> PeakTable {
+        let n = ((max_speed_mps.max(1.0) / 0.5).ceil() as usize).clamp(2, 2000);
+        let pts: Vec<(f64, f64)> = (1..=n)
+            .map(|i| {
+                let v = 0.5 * i as f64;
+                (v, law.peak_force_over_load(wheel_load_n, v))
+            })
+            .collect();
+        PeakTable {
+            table: crate::interp::MonotoneCubic::new(&pts).expect("increasing speeds"),
+        }
+    }
+
+    #[inline]
+    pub fn mu<S: crate::real::Real>(&self, speed_mps: S) -> S {
+        self.table.eval(speed_mps.abs())
+    }
 }

@@ -9,12 +9,15 @@ use super::raw::*;
 use super::source::{Origin, ScenarioSource};
 use super::ScenarioError;
 use crate::contact::rail::{FlangeLubrication, Stretch};
-use crate::contact::{AdhesionLaw, RailCondition};
+use crate::contact::{
+    AdhesionLaw, ContactGeometry, ContactLaw, FrictionCurve, HertzContact, KalkerCoefficients,
+    Material, PatchStiffness, PeakTable, Polach, PolachParameters, RailCondition,
+};
 use crate::resistance::{Resistance, StartingResistance};
 use crate::text::nearest;
 use crate::track::{Curve, CurveDirection, CurveResistanceLaw, GradientSection, Track};
-use crate::train::{AdhesionLimit, TractionCharacteristic, Vehicle};
-use crate::units::{parse_quantity, Dim, Expect};
+use crate::train::{AdhesionLimit, AdhesionSource, TractionCharacteristic, Vehicle};
+use crate::units::{Dim, Expect};
 
 /// Throttle per speed error [s/m].
 const GAIN_P: Expect = Expect {
@@ -74,7 +77,7 @@ impl<'a> Lower<'a> {
                 if let Some(name) = t.strip_prefix('$') {
                     return self.parameter(name, span, expect, field);
                 }
-                match parse_quantity(t).and_then(|qq| expect.check(qq)) {
+                match expect.parse(t) {
                     Ok(v) => Some(v),
                     Err(e) => {
                         self.err(
@@ -356,7 +359,12 @@ fn lower_resistance(
     })
 }
 
-fn lower_vehicle(l: &mut Lower, name: &str, v: &RawVehicle) -> Option<Vehicle> {
+fn lower_vehicle(
+    l: &mut Lower,
+    name: &str,
+    v: &RawVehicle,
+    contact: Option<&ContactLaw>,
+) -> Option<Vehicle> {
     let f = |k: &str| format!("vehicles.{name}.{k}");
     let mass = l.positive(&v.mass, Expect::MASS, &f("mass"), false);
     let length = l.positive(&v.length, Expect::LENGTH, &f("length"), false);
@@ -454,10 +462,12 @@ fn lower_vehicle(l: &mut Lower, name: &str, v: &RawVehicle) -> Option<Vehicle> {
                     );
                 }
             }
-            let adhesion = match (&t.adhesion, mass) {
-                (Some(a), Some(m)) => lower_adhesion(l, a, m, &f("traction.adhesion")).map(Some),
-                (Some(_), None) => None,
-                (None, _) => Some(None),
+            let adhesion = match (&t.adhesion, mass, vmax) {
+                (Some(a), Some(m), Some(vm)) => {
+                    lower_adhesion(l, a, m, vm, contact, &f("traction.adhesion")).map(Some)
+                }
+                (Some(_), _, _) => None,
+                (None, _, _) => Some(None),
             };
             Some(Some(TractionCharacteristic {
                 max_force_n: fmax?,
@@ -487,7 +497,14 @@ const PER_SPEED: Expect = Expect {
     what: "decay per speed",
 };
 
-fn lower_adhesion(l: &mut Lower, a: &RawAdhesion, mass: f64, field: &str) -> Option<AdhesionLimit> {
+fn lower_adhesion(
+    l: &mut Lower,
+    a: &RawAdhesion,
+    mass: f64,
+    max_speed_mps: f64,
+    contact: Option<&ContactLaw>,
+    field: &str,
+) -> Option<AdhesionLimit> {
     let f = |k: &str| format!("{field}.{k}");
     let at = a.law.span();
     let laws = [
@@ -498,6 +515,7 @@ fn lower_adhesion(l: &mut Lower, a: &RawAdhesion, mass: f64, field: &str) -> Opt
         ("tbt_ss", 4),
         ("tbt_df4", 5),
         ("general", 6),
+        ("polach_peak", 7),
     ];
     let which = l.choice(&a.law, &f("law"), &laws)?;
     let given: [(&str, &Option<Q>); 6] = [
@@ -533,25 +551,6 @@ fn lower_adhesion(l: &mut Lower, a: &RawAdhesion, mass: f64, field: &str) -> Opt
             }
         }
     }
-    let law = match which {
-        0 => AdhesionLaw::CurtiusKniffler,
-        1 => AdhesionLaw::Kother,
-        2 => AdhesionLaw::Nouvion {
-            mu0: l.required(&a.mu0, Expect::RATIO, &f("mu0"), at.clone())?,
-        },
-        3 => AdhesionLaw::Hyperbolic {
-            mu0: l.required(&a.mu0, Expect::RATIO, &f("mu0"), at.clone())?,
-            k_per_kmh: l.required(&a.k, PER_SPEED, &f("k"), at.clone())? / 3.6,
-        },
-        4 => AdhesionLaw::TbtSs,
-        5 => AdhesionLaw::TbtDf4,
-        _ => AdhesionLaw::General {
-            a: l.required(&a.a, Expect::RATIO, &f("a"), at.clone())?,
-            b_kmh: l.required(&a.b, Expect::SPEED, &f("b"), at.clone())? * 3.6,
-            c: l.opt(&a.c, Expect::RATIO, &f("c"), 0.0)?,
-            w: l.opt(&a.w, Expect::RATIO, &f("w"), 1.0)?,
-        },
-    };
     let axles = *a.axles.get();
     if !(1..=64).contains(&axles) {
         l.err(
@@ -579,10 +578,290 @@ fn lower_adhesion(l: &mut Lower, a: &RawAdhesion, mass: f64, field: &str) -> Opt
         );
         return None;
     }
+    let law = match which {
+        0 => AdhesionSource::Empirical(AdhesionLaw::CurtiusKniffler),
+        1 => AdhesionSource::Empirical(AdhesionLaw::Kother),
+        2 => AdhesionSource::Empirical(AdhesionLaw::Nouvion {
+            mu0: l.required(&a.mu0, Expect::RATIO, &f("mu0"), at.clone())?,
+        }),
+        3 => AdhesionSource::Empirical(AdhesionLaw::Hyperbolic {
+            mu0: l.required(&a.mu0, Expect::RATIO, &f("mu0"), at.clone())?,
+            k_per_kmh: l.required(&a.k, PER_SPEED, &f("k"), at.clone())? / 3.6,
+        }),
+        4 => AdhesionSource::Empirical(AdhesionLaw::TbtSs),
+        5 => AdhesionSource::Empirical(AdhesionLaw::TbtDf4),
+        6 => AdhesionSource::Empirical(AdhesionLaw::General {
+            a: l.required(&a.a, Expect::RATIO, &f("a"), at.clone())?,
+            b_kmh: l.required(&a.b, Expect::SPEED, &f("b"), at.clone())? * 3.6,
+            c: l.opt(&a.c, Expect::RATIO, &f("c"), 0.0)?,
+            w: l.opt(&a.w, Expect::RATIO, &f("w"), 1.0)?,
+        }),
+        _ => {
+            let Some(law) = contact else {
+                l.err(
+                    at,
+                    format!(
+                        "`{}` = \"polach_peak\" needs a [contact] section with the contact law",
+                        f("law")
+                    ),
+                    None,
+                );
+                return None;
+            };
+            // The peak at the static load of one driven axle's wheel.
+            let wheel_load = 0.5 * adhesive * 9.81 / axles as f64;
+            AdhesionSource::ContactPeak(PeakTable::new(
+                law,
+                wheel_load,
+                max_speed_mps.min(100.0) + 5.0,
+            ))
+        }
+    };
     Some(AdhesionLimit {
         law,
         adhesive_mass_kg: adhesive,
         axles: axles as usize,
+    })
+}
+
+/// Polach's B [s/m].
+pub const DECAY: Expect = Expect {
+    dim: Dim::new(-1, 0, 1, 0, 0),
+    si_unit: "s/m",
+    what: "decay of friction with slip velocity",
+};
+const PRESSURE: Expect = Expect {
+    dim: Dim::new(-1, 1, -2, 0, 0),
+    si_unit: "Pa",
+    what: "modulus",
+};
+
+fn report_unused(l: &mut Lower, keys: &[(&str, &Option<Q>)], model: &str) {
+    for (k, q) in keys {
+        if let Some(q) = q {
+            l.err(
+                q.0.span(),
+                format!("`contact.{k}` is not used by the {model} contact model"),
+                None,
+            );
+        }
+    }
+}
+
+pub(super) fn lower_contact(l: &mut Lower, c: &RawContact) -> Option<ContactLaw> {
+    let at = c.model.span();
+    let model = l.choice(&c.model, "contact.model", &[("polach", 0), ("curve", 1)])?;
+    let polach_keys: [(&str, &Option<Q>); 10] = [
+        ("mu0", &c.mu0),
+        ("a_ratio", &c.a_ratio),
+        ("b", &c.b),
+        ("k_a", &c.k_a),
+        ("k_s", &c.k_s),
+        ("reference_load", &c.reference_load),
+        ("shear_modulus", &c.shear_modulus),
+        ("poisson", &c.poisson),
+        ("c11", &c.c11),
+        ("regularisation_speed", &c.regularisation_speed),
+    ];
+    let curve_keys: [(&str, &Option<Q>); 2] = [("scale", &c.scale), ("stretch", &c.stretch)];
+    if model == 1 {
+        report_unused(l, &polach_keys, "curve");
+        if let Some(p) = &c.preset {
+            l.err(
+                p.span(),
+                "`contact.preset` is not used by the curve contact model",
+                None,
+            );
+        }
+        if c.semi_axes.is_some() || c.hertz.is_some() {
+            l.err(
+                at.clone(),
+                "`contact.semi_axes` and `contact.hertz` are not used by the curve contact model",
+                None,
+            );
+        }
+        let mut curve = match (&c.curve, &c.points) {
+            (Some(name), None) => {
+                match l.choice(
+                    name,
+                    "contact.curve",
+                    &[("seed000_dry", 0), ("seed000_wet", 1)],
+                )? {
+                    0 => FrictionCurve::seed000_dry(),
+                    _ => FrictionCurve::seed000_wet(),
+                }
+            }
+            (None, Some(pts)) => {
+                let p: Vec<(f64, f64)> = pts.get().iter().map(|p| (p[0], p[1])).collect();
+                match FrictionCurve::new(&p) {
+                    Ok(c) => c,
+                    Err(e) => {
+                        l.err(pts.span(), format!("contact.points: {e}"), None);
+                        return None;
+                    }
+                }
+            }
+            _ => {
+                l.err(
+                    at,
+                    "the curve contact model needs exactly one of `curve` or `points`",
+                    None,
+                );
+                return None;
+            }
+        };
+        curve.scale = l.opt_positive(&c.scale, Expect::RATIO, "contact.scale", 1.0, false)?;
+        curve.stretch = l.opt_positive(&c.stretch, Expect::RATIO, "contact.stretch", 1.0, false)?;
+        return Some(ContactLaw::Curve(curve));
+    }
+    report_unused(l, &curve_keys, "polach");
+    if let Some(s) = &c.curve {
+        l.err(
+            s.span(),
+            "`contact.curve` is not used by the polach contact model",
+            None,
+        );
+    }
+    if let Some(p) = &c.points {
+        l.err(
+            p.span(),
+            "`contact.points` is not used by the polach contact model",
+            None,
+        );
+    }
+    let mut params = match &c.preset {
+        Some(p) => l.choice(
+            p,
+            "contact.preset",
+            &[
+                ("dry", PolachParameters::DRY),
+                ("wet", PolachParameters::WET),
+            ],
+        )?,
+        None => PolachParameters::DRY,
+    };
+    params.mu0 = l.opt_positive(&c.mu0, Expect::RATIO, "contact.mu0", params.mu0, false)?;
+    params.a_ratio = l.opt_positive(
+        &c.a_ratio,
+        Expect::RATIO,
+        "contact.a_ratio",
+        params.a_ratio,
+        false,
+    )?;
+    params.b_spm = l.opt_positive(&c.b, DECAY, "contact.b", params.b_spm, true)?;
+    params.k_a = l.opt_positive(&c.k_a, Expect::RATIO, "contact.k_a", params.k_a, false)?;
+    params.k_s = l.opt_positive(&c.k_s, Expect::RATIO, "contact.k_s", params.k_s, false)?;
+    let g = l.opt_positive(
+        &c.shear_modulus,
+        PRESSURE,
+        "contact.shear_modulus",
+        8.0e10,
+        false,
+    )?;
+    let nu = l.opt_positive(&c.poisson, Expect::RATIO, "contact.poisson", 0.28, true)?;
+    if nu >= 0.5 {
+        l.err(
+            c.poisson.as_ref().map_or(at.clone(), |q| q.0.span()),
+            "contact.poisson must be below 0.5",
+            None,
+        );
+        return None;
+    }
+    let v_r = l.opt_positive(
+        &c.regularisation_speed,
+        Expect::SPEED,
+        "contact.regularisation_speed",
+        0.1,
+        false,
+    )?;
+    let (semi_a, semi_b, hertz, q_ref) = match (&c.semi_axes, &c.hertz) {
+        (Some(sa), None) => {
+            let a = l.positive(&sa.a, Expect::LENGTH, "contact.semi_axes.a", false)?;
+            let b = l.positive(&sa.b, Expect::LENGTH, "contact.semi_axes.b", false)?;
+            let q = l.opt_positive(
+                &c.reference_load,
+                Expect::FORCE,
+                "contact.reference_load",
+                0.0,
+                true,
+            )?;
+            (a, b, None, q)
+        }
+        (None, Some(h)) => {
+            let rw = l.positive(
+                &h.rolling_radius,
+                Expect::LENGTH,
+                "contact.hertz.rolling_radius",
+                false,
+            )?;
+            let rt = match &h.transverse_radius {
+                Some(q) => {
+                    l.positive(q, Expect::LENGTH, "contact.hertz.transverse_radius", false)?
+                }
+                None => f64::INFINITY,
+            };
+            let rr = l.positive(
+                &h.rail_radius,
+                Expect::LENGTH,
+                "contact.hertz.rail_radius",
+                false,
+            )?;
+            let q = l.required(
+                &c.reference_load,
+                Expect::FORCE,
+                "contact.reference_load",
+                at.clone(),
+            )?;
+            let mat = Material {
+                youngs_modulus_pa: 2.0 * g * (1.0 + nu),
+                poisson: nu,
+            };
+            let geometry = ContactGeometry {
+                wheel_rolling_radius_m: rw,
+                wheel_transverse_radius_m: rt,
+                rail_head_radius_m: rr,
+            };
+            match HertzContact::new(geometry, mat) {
+                Ok(hz) => {
+                    let p = hz.patch(q);
+                    (p.a_m, p.b_m, Some(hz), q)
+                }
+                Err(e) => {
+                    l.err(
+                        h.rolling_radius.0.span(),
+                        format!("contact.hertz: {e}"),
+                        None,
+                    );
+                    return None;
+                }
+            }
+        }
+        _ => {
+            l.err(
+                at,
+                "the polach contact model needs the patch: exactly one of `semi_axes` or `hertz`",
+                None,
+            );
+            return None;
+        }
+    };
+    let k = KalkerCoefficients::new(semi_a / semi_b, nu);
+    let c11 = l.opt_positive(&c.c11, Expect::RATIO, "contact.c11", k.c11, false)?;
+    Some(ContactLaw::Polach {
+        model: Polach {
+            params,
+            patch: PatchStiffness {
+                a_m: semi_a,
+                b_m: semi_b,
+                shear_modulus_pa: g,
+                c11,
+                c22: k.c22,
+                c23: k.c23,
+            },
+            regularisation_speed_mps: v_r,
+        },
+        hertz,
+        reference_load_n: q_ref,
     })
 }
 
@@ -1108,9 +1387,11 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
         Some(q) => l.positive(q, Expect::ACCELERATION, "constants.g", false),
         None => Some(Constants::default().g),
     };
+    let contact = raw.contact.as_ref().map(|c| lower_contact(l, c));
+    let contact_law = contact.as_ref().and_then(|c| c.as_ref());
     let mut vehicles = BTreeMap::new();
     for (name, v) in &raw.vehicles {
-        if let Some(veh) = lower_vehicle(l, name, v) {
+        if let Some(veh) = lower_vehicle(l, name, v, contact_law) {
             vehicles.insert(name.clone(), veh);
         }
     }
@@ -1168,6 +1449,10 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
         train: train?,
         track: track?,
         rail: rail?,
+        contact: match contact {
+            Some(c) => Some(c?),
+            None => None,
+        },
         driver: driver?,
         controllers: controllers?,
         solver: solver?,

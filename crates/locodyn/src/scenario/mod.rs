@@ -72,6 +72,41 @@ pub fn load(
     }
 }
 
+/// Reads only the `[contact]` section of a TOML text (a snippet or a whole scenario).
+pub fn load_contact(
+    name: &str,
+    text: &str,
+) -> Result<crate::contact::ContactLaw, Vec<ScenarioError>> {
+    #[derive(serde::Deserialize)]
+    struct ContactOnly {
+        contact: Option<raw::RawContact>,
+        #[serde(default)]
+        parameters: std::collections::BTreeMap<String, raw::Q>,
+    }
+    let source = ScenarioSource::new(name, text, Vec::new()).map_err(|e| {
+        vec![ScenarioError {
+            origin: e.origin,
+            message: e.message,
+            help: None,
+        }]
+    })?;
+    let only: ContactOnly =
+        toml::from_str(&source.resolved).map_err(|e| vec![serde_error(&source, &e)])?;
+    let Some(contact) = only.contact else {
+        return Err(vec![ScenarioError {
+            origin: source.locate(0..0),
+            message: "no [contact] section".into(),
+            help: Some("write [contact] with model = \"polach\" or \"curve\"".into()),
+        }]);
+    };
+    let mut l = lower::Lower::new(&source, &only.parameters);
+    let law = lower::lower_contact(&mut l, &contact);
+    match law {
+        Some(law) if l.errors.is_empty() => Ok(law),
+        _ => Err(l.errors),
+    }
+}
+
 /// Checks that an override's key path exists in the format, suggesting the nearest key.
 fn check_override_path(schema: &serde_json::Value, o: &Override) -> Result<(), ScenarioError> {
     use serde_json::Value;

@@ -202,6 +202,8 @@ pub struct Scenario {
     pub train: TrainSpec,
     pub track: Track,
     pub rail: crate::contact::RailCondition,
+    /// The wheel-rail contact law, if the scenario gives one.
+    pub contact: Option<crate::contact::ContactLaw>,
     pub driver: Driver,
     pub controllers: Vec<ControllerSpec>,
     pub solver: SolverSettings,

@@ -170,6 +170,54 @@ pub struct RawStretch {
     pub condition: Option<SStr>,
 }
 
+/// The contact patch by its semi-axes at the reference wheel load.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawSemiAxes {
+    /// Semi-axis in the rolling direction.
+    pub a: Q,
+    /// Lateral semi-axis.
+    pub b: Q,
+}
+
+/// The contact patch by the Hertz geometry.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawHertz {
+    pub rolling_radius: Q,
+    /// Wheel transverse profile radius (omit for a conical tread).
+    pub transverse_radius: Option<Q>,
+    pub rail_radius: Q,
+}
+
+/// The wheel-rail contact law. `model = "polach"`: `preset` (dry, wet) and any of `mu0`,
+/// `a_ratio`, `b` [s/m], `k_a`, `k_s`; the patch as `semi_axes` or `hertz` at
+/// `reference_load`, `shear_modulus`, `poisson`, optionally `c11` (otherwise from Kalker's
+/// table), `regularisation_speed`. `model = "curve"`: `curve` ("seed000_dry", "seed000_wet") or
+/// `points` = [[slip velocity in m/s, mu], ...], with `scale` and `stretch`.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawContact {
+    pub model: SStr,
+    pub preset: Option<SStr>,
+    pub mu0: Option<Q>,
+    pub a_ratio: Option<Q>,
+    pub b: Option<Q>,
+    pub k_a: Option<Q>,
+    pub k_s: Option<Q>,
+    pub semi_axes: Option<RawSemiAxes>,
+    pub hertz: Option<RawHertz>,
+    pub reference_load: Option<Q>,
+    pub shear_modulus: Option<Q>,
+    pub poisson: Option<Q>,
+    pub c11: Option<Q>,
+    pub regularisation_speed: Option<Q>,
+    pub curve: Option<SStr>,
+    pub points: Option<Sp<Vec<[f64; 2]>>>,
+    pub scale: Option<Q>,
+    pub stretch: Option<Q>,
+}
+
 /// Flange lubrication of the leading axle below a curve radius.
 #[derive(Clone, Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -346,6 +394,8 @@ pub struct RawScenario {
     pub track: RawTrack,
     #[serde(default)]
     pub rail: RawRail,
+    /// The wheel-rail contact law of the wheels (and of the `polach_peak` adhesion limit).
+    pub contact: Option<RawContact>,
     #[serde(default)]
     pub driver: RawDriver,
     /// Discrete controllers by name.
