@@ -340,6 +340,23 @@ mod tests {
         assert!(p.longitudinal(Q, w, 0.0, 1.0) > 0.0);
     }
 
+    /// Small pure spin: Polach's spin term tends to Kalker's linear G c³ C23 ψ, c = sqrt(ab)
+    /// (K_M → −(2/3)|ε_M| for small ε_M, reference §1.1 and §2.1).
+    #[test]
+    fn small_spin_tends_to_kalkers_linear_theory() {
+        let p = eurosprinter(PolachParameters::DRY);
+        let psi = 1e-5;
+        let (fx, fy) = p.combined(Q, 0.0, 0.0, psi, 1e-6, 1.0);
+        let c3 = (p.patch.a_m * p.patch.b_m).powf(1.5);
+        let linear = p.patch.shear_modulus_pa * c3 * p.patch.c23 * psi;
+        assert_eq!(fx, 0.0);
+        assert_relative_eq!(fy, linear, max_relative = 1e-3);
+        // Without spin the spin term vanishes and the lateral force is odd in the creep.
+        let (_, a) = p.combined(Q, 0.0, 2e-4, 0.0, 0.01, 1.0);
+        let (_, b) = p.combined(Q, 0.0, -2e-4, 0.0, 0.01, 1.0);
+        assert_relative_eq!(a, -b, max_relative = 1e-12);
+    }
+
     #[test]
     fn combined_reduces_to_longitudinal_without_lateral_creep() {
         let p = eurosprinter(PolachParameters::DRY);
