@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 mod adhesion;
+mod curve;
 mod fit;
 mod plot;
 
@@ -58,6 +59,18 @@ enum Command {
     },
     /// Print the JSON Schema of the scenario format.
     Schema,
+    /// Tractive-effort curve, resistance and load curves and hauling capacity of a scenario.
+    Curve {
+        scenario: PathBuf,
+        /// Output directory (default: out/<scenario name>_curve).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the result as JSON.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        overrides: Overrides,
+    },
     /// Evaluate a wheel-rail adhesion law: Polach's creep-force curve or an empirical mu(V).
     Adhesion(Box<adhesion::AdhesionArgs>),
     /// Fit Polach's parameters (mu0, A, B, k_A, k_S) to measured adhesion-creep points.
@@ -65,6 +78,13 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Die quietly on a closed pipe (`locodyn ... | head`), as Unix tools do, instead of
+    // panicking in println!.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     match cli.command {
         Command::Run {
@@ -90,6 +110,21 @@ fn main() -> ExitCode {
                 eprintln!("error: {e}");
                 ExitCode::from(1)
             }
+        },
+        Command::Curve {
+            scenario,
+            out,
+            json,
+            overrides,
+        } => match load(Some(&scenario), &overrides.set) {
+            Ok((sc, _)) => match curve::run(&sc, out, json) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(1)
+                }
+            },
+            Err(code) => code,
         },
         Command::Schema => {
             println!(

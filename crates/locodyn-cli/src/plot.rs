@@ -14,13 +14,20 @@ pub struct Series<'a> {
     pub markers: bool,
 }
 
-const COLORS: [RGBColor; 6] = [
+/// Where the legend goes.
+pub use plotters::chart::SeriesLabelPosition as LegendPosition;
+
+const COLORS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(255, 127, 14),
     RGBColor(148, 103, 189),
     RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
 ];
 
 fn register() {
@@ -44,6 +51,27 @@ pub fn line_chart(
     series: &[Series],
     log_x: bool,
 ) -> Result<(), String> {
+    chart(
+        path,
+        title,
+        x_label,
+        y_label,
+        series,
+        log_x,
+        LegendPosition::LowerRight,
+    )
+}
+
+/// As [`line_chart`], with the legend where the caller wants it.
+pub fn chart(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    log_x: bool,
+    legend: LegendPosition,
+) -> Result<(), String> {
     register();
     let ext = path
         .extension()
@@ -52,11 +80,11 @@ pub fn line_chart(
     match ext.as_deref() {
         Some("png") => {
             let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-            draw(root, title, x_label, y_label, series, log_x)
+            draw(root, title, x_label, y_label, series, log_x, legend)
         }
         Some("svg") => {
             let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
-            draw(root, title, x_label, y_label, series, log_x)
+            draw(root, title, x_label, y_label, series, log_x, legend)
         }
         _ => Err(format!(
             "{}: the plot file must end in .png or .svg",
@@ -72,6 +100,7 @@ fn draw<DB: DrawingBackend>(
     y_label: &str,
     series: &[Series],
     log_x: bool,
+    legend: LegendPosition,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -117,6 +146,9 @@ where
                 .map_err(err)?;
             for (i, s) in series.iter().enumerate() {
                 let c = COLORS[i % COLORS.len()];
+                // The last line of a chart is its main result: drawn on top, thicker.
+                let last_line = !s.markers && series[i + 1..].iter().all(|s| s.markers);
+                let width = if last_line { 3 } else { 2 };
                 let pts: Vec<(f64, f64)> = s
                     .points
                     .iter()
@@ -131,11 +163,11 @@ where
                         .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.stroke_width(2)));
                 } else {
                     chart
-                        .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                        .draw_series(LineSeries::new(pts, c.stroke_width(width)))
                         .map_err(err)?
                         .label(s.name.clone())
                         .legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(width))
                         });
                 }
             }
@@ -144,7 +176,7 @@ where
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 15))
-                .position(SeriesLabelPosition::LowerRight)
+                .position(legend.clone())
                 .draw()
                 .map_err(err)?;
         }};

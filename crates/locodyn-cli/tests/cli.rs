@@ -415,3 +415,42 @@ fn a_fitted_snippet_feeds_adhesion_and_the_curve_model_runs() {
     assert!((pts[0]["mu"].as_f64().unwrap() - 0.218).abs() < 1e-12);
     assert!((pts[1]["mu"].as_f64().unwrap() - 0.417).abs() < 1e-12);
 }
+
+#[test]
+fn curve_writes_csv_png_svg_and_prints_json() {
+    let out = temp_dir("curve");
+    let o = locodyn()
+        .arg("curve")
+        .arg(scenario("de10000k.toml"))
+        .args(["--json", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in [
+        "starting_tractive_effort_n",
+        "transition_speed_mps",
+        "balancing_speed_mps",
+        "points",
+    ] {
+        assert!(j.get(key).is_some(), "{key}");
+    }
+    let p = &j["points"][0];
+    for key in [
+        "speed_mps",
+        "tractive_effort_n",
+        "adhesion_limit_n",
+        "power_limit_n",
+        "resistance_n",
+    ] {
+        assert!(p.get(key).is_some(), "{key}");
+    }
+    assert!(p["power_limit_n"].is_null(), "P/0 is not a number");
+    assert!((j["starting_tractive_effort_n"].as_f64().unwrap() - 227.61e3).abs() < 10.0);
+    for f in ["curve.csv", "curve.png", "curve.svg", "curve.json"] {
+        assert!(out.join(f).metadata().unwrap().len() > 1000, "{f}");
+    }
+    let csv = std::fs::read_to_string(out.join("curve.csv")).unwrap();
+    assert!(csv.starts_with("speed_mps,speed_kmh,tractive_effort_n,adhesion_limit_n,power_limit_n"));
+}

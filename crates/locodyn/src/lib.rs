@@ -5,6 +5,7 @@
 //! units; [`sim::run`] assembles the models into one ODE system and integrates it;
 //! [`summary::Summary`] collects the figures a run reports.
 
+pub mod analysis;
 pub mod contact;
 pub mod interp;
 pub mod real;

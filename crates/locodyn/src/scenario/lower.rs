@@ -8,6 +8,7 @@ use super::model::*;
 use super::raw::*;
 use super::source::{Origin, ScenarioSource};
 use super::ScenarioError;
+use crate::analysis::{CurveSpec, LoadCase};
 use crate::contact::rail::{FlangeLubrication, Stretch};
 use crate::contact::{
     AdhesionLaw, ContactGeometry, ContactLaw, FrictionCurve, HertzContact, KalkerCoefficients,
@@ -432,13 +433,65 @@ fn lower_vehicle(
     let traction = match &v.traction {
         Some(t) => {
             let fmax = l.positive(&t.max_force, Expect::FORCE, &f("traction.max_force"), false);
-            let power = l.opt_positive(
-                &t.power,
-                Expect::POWER,
-                &f("traction.power"),
-                f64::INFINITY,
-                false,
-            );
+            let power = match (&t.power, &t.power_chain) {
+                (Some(_), Some(pc)) => {
+                    l.err(
+                        pc.engine.0.span(),
+                        format!(
+                            "give either `{}` or `{}`, not both",
+                            f("traction.power"),
+                            f("traction.power_chain")
+                        ),
+                        None,
+                    );
+                    None
+                }
+                (Some(q), None) => l.positive(q, Expect::POWER, &f("traction.power"), false),
+                (None, Some(pc)) => {
+                    let engine = l.positive(
+                        &pc.engine,
+                        Expect::POWER,
+                        &f("traction.power_chain.engine"),
+                        false,
+                    );
+                    let aux: Option<Vec<f64>> = pc
+                        .auxiliaries
+                        .iter()
+                        .enumerate()
+                        .map(|(k, q)| {
+                            l.positive(
+                                q,
+                                Expect::POWER,
+                                &f(&format!("traction.power_chain.auxiliaries[{k}]")),
+                                true,
+                            )
+                        })
+                        .collect();
+                    let eta = l.positive(
+                        &pc.efficiency,
+                        Expect::RATIO,
+                        &f("traction.power_chain.efficiency"),
+                        false,
+                    );
+                    match (engine, aux, eta) {
+                        (Some(e), Some(aux), Some(eta))
+                            if eta <= 1.0 && aux.iter().sum::<f64>() < e =>
+                        {
+                            Some((e - aux.iter().sum::<f64>()) * eta)
+                        }
+                        (Some(_), Some(_), Some(_)) => {
+                            l.err(
+                                pc.engine.0.span(),
+                                format!("{}: the auxiliaries must leave power and the efficiency must be at most 1", f("traction.power_chain")),
+                                None,
+                            );
+                            None
+                        }
+                        _ => None,
+                    }
+                }
+                (None, None) => Some(f64::INFINITY),
+            };
             let vmax = l.opt_positive(
                 &t.max_speed,
                 Expect::SPEED,
@@ -1099,6 +1152,164 @@ fn lower_train(
     })
 }
 
+fn lower_curve_section(
+    l: &mut Lower,
+    raw: &RawCurveSection,
+    vehicles: &BTreeMap<String, Vehicle>,
+    train: &TrainSpec,
+    track: &Track,
+) -> Option<CurveSpec> {
+    let unit_vmax = train
+        .vehicles
+        .iter()
+        .filter_map(|v| v.traction.as_ref().map(|t| t.max_speed_mps))
+        .fold(f64::INFINITY, f64::min);
+    let default_vmax = unit_vmax.min(200.0 / 3.6);
+    let max_speed = l.opt_positive(
+        &raw.max_speed,
+        Expect::SPEED,
+        "curve.max_speed",
+        default_vmax,
+        false,
+    )?;
+    let step = l.opt_positive(&raw.step, Expect::SPEED, "curve.step", 0.5 / 3.6, false)?;
+    if max_speed / step > 1e5 {
+        l.err(
+            raw.step.as_ref().map_or(0..0, |q| q.0.span()),
+            "curve.step gives more than 100 000 speeds",
+            None,
+        );
+        return None;
+    }
+    let target = match &raw.target_speed {
+        Some(q) => Some(l.positive(q, Expect::SPEED, "curve.target_speed", false)?),
+        None => None,
+    };
+    let mut cases = Vec::new();
+    let mut ok = true;
+    if raw.load_cases.is_empty() {
+        let trailing: Vec<(Vehicle, f64)> = train
+            .vehicles
+            .iter()
+            .filter(|v| v.traction.is_none())
+            .map(|v| (v.clone(), 1.0))
+            .collect();
+        if !trailing.is_empty() {
+            cases.push(LoadCase {
+                name: "scenario train".into(),
+                trailing,
+                gradient: track.gradient(train.initial_position_m),
+                radius_m: f64::INFINITY,
+                starting_acceleration_mps2: 0.0,
+                rotating_mass_factor: None,
+            });
+        }
+    }
+    for (i, c) in raw.load_cases.iter().enumerate() {
+        let f = |k: &str| format!("curve.load_cases[{i}].{k}");
+        let trailing: Option<Vec<(Vehicle, f64)>> = match (&c.trailing, &c.vehicle, &c.consist) {
+            (Some(m), Some(v), None) => {
+                let mass = l.positive(m, Expect::MASS, &f("trailing"), false);
+                let veh = match vehicles.get(v.get().trim()) {
+                    Some(veh) => Some(veh.clone()),
+                    None => {
+                        let help = nearest(v.get(), vehicles.keys().map(|k| k.as_str()), 2)
+                            .map(|s| format!("did you mean `{s}`?"));
+                        l.err(
+                            v.span(),
+                            format!("{}: unknown vehicle type `{}`", f("vehicle"), v.get()),
+                            help,
+                        );
+                        None
+                    }
+                };
+                match (mass, veh) {
+                    (Some(m), Some(veh)) => {
+                        let n = m / veh.mass_kg;
+                        Some(vec![(veh, n)])
+                    }
+                    _ => None,
+                }
+            }
+            (None, None, Some(list)) => {
+                let mut out = Vec::new();
+                let mut good = true;
+                for entry in list {
+                    match consist_entry(entry.get()) {
+                        Ok((n, name)) => match vehicles.get(name) {
+                            Some(v) => out.push((v.clone(), n as f64)),
+                            None => {
+                                good = false;
+                                l.err(
+                                    entry.span(),
+                                    format!("{}: unknown vehicle type `{name}`", f("consist")),
+                                    None,
+                                );
+                            }
+                        },
+                        Err(e) => {
+                            good = false;
+                            l.err(entry.span(), format!("{}: {e}", f("consist")), None);
+                        }
+                    }
+                }
+                good.then_some(out)
+            }
+            _ => {
+                l.err(
+                    c.gradient.as_ref().map_or(0..0, |q| q.0.span()),
+                    format!("curve.load_cases[{i}]: give `trailing` with `vehicle`, or `consist`"),
+                    None,
+                );
+                None
+            }
+        };
+        let gradient = l.opt(&c.gradient, Expect::GRADIENT, &f("gradient"), 0.0);
+        let radius = l.opt_positive(
+            &c.radius,
+            Expect::LENGTH,
+            &f("radius"),
+            f64::INFINITY,
+            false,
+        );
+        let a = l.opt_positive(
+            &c.starting_acceleration,
+            Expect::ACCELERATION,
+            &f("starting_acceleration"),
+            0.0,
+            true,
+        );
+        let gamma = match &c.rotating_mass_factor {
+            Some(q) => l
+                .positive(q, Expect::RATIO, &f("rotating_mass_factor"), false)
+                .map(Some),
+            None => Some(None),
+        };
+        match (trailing, gradient, radius, a, gamma) {
+            (Some(trailing), Some(gradient), Some(radius_m), Some(a), Some(gamma)) => {
+                cases.push(LoadCase {
+                    name: c
+                        .name
+                        .clone()
+                        .unwrap_or_else(|| format!("load case {}", i + 1)),
+                    trailing,
+                    gradient,
+                    radius_m,
+                    starting_acceleration_mps2: a,
+                    rotating_mass_factor: gamma,
+                })
+            }
+            _ => ok = false,
+        }
+    }
+    ok.then_some(CurveSpec {
+        max_speed_mps: max_speed,
+        step_mps: step,
+        load_cases: cases,
+        target_speed_mps: target,
+    })
+}
+
 fn lower_track(l: &mut Lower, raw: &RawTrack, law: Option<CurveResistanceLaw>) -> Option<Track> {
     let mut gradients = Vec::new();
     let mut ok = true;
@@ -1398,6 +1609,10 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
     let train = lower_train(l, raw, &vehicles);
     let track = lower_track(l, &raw.track, train.as_ref().map(|t| t.curve_resistance));
     let rail = lower_rail(l, &raw.rail);
+    let curve = match (&train, &track) {
+        (Some(t), Some(tr)) => lower_curve_section(l, &raw.curve, &vehicles, t, tr),
+        _ => None,
+    };
     let driver = lower_driver(l, &raw.driver);
     let controllers = lower_controllers(l, &raw.controllers);
     let solver = lower_solver(l, &raw.solver);
@@ -1453,6 +1668,7 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
             Some(c) => Some(c?),
             None => None,
         },
+        curve: curve?,
         driver: driver?,
         controllers: controllers?,
         solver: solver?,

@@ -204,6 +204,8 @@ pub struct Scenario {
     pub rail: crate::contact::RailCondition,
     /// The wheel-rail contact law, if the scenario gives one.
     pub contact: Option<crate::contact::ContactLaw>,
+    /// What `locodyn curve` computes.
+    pub curve: crate::analysis::CurveSpec,
     pub driver: Driver,
     pub controllers: Vec<ControllerSpec>,
     pub solver: SolverSettings,

@@ -126,14 +126,28 @@ pub struct RawStartingResistance {
 pub struct RawTraction {
     /// Starting (maximum) tractive effort.
     pub max_force: Q,
-    /// Power at the wheel rims (omit for a pure force limit).
+    /// Power at the wheel rims (omit for a pure force limit); or give `power_chain`.
     pub power: Option<Q>,
+    /// The power at the rims from an efficiency chain.
+    pub power_chain: Option<RawPowerChain>,
     /// Maximum speed; the force falls to zero over the last 0.5 m/s below it.
     pub max_speed: Option<Q>,
     /// Time constant of the force build-up (default 0: the force follows the throttle at once).
     pub response_time: Option<Q>,
     /// Adhesion limit of the driven axles (an ideal slip control).
     pub adhesion: Option<RawAdhesion>,
+}
+
+/// P_wheel = (engine − Σ auxiliaries) × efficiency (seed 003: 839 kW, 85 and 25 kW of
+/// auxiliaries, 0.6 for alternator, converter, motors and gears: 437.4 kW).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawPowerChain {
+    pub engine: Q,
+    #[serde(default)]
+    pub auxiliaries: Vec<Q>,
+    /// Efficiency of the rest of the chain to the rims.
+    pub efficiency: Q,
 }
 
 /// Adhesion limit F = Σ_axles μ(V) f_rail m_adh g / n. `law`: "curtius_kniffler", "kother",
@@ -168,6 +182,38 @@ pub struct RawStretch {
     pub mu0: Option<Q>,
     pub scale: Option<Q>,
     pub condition: Option<SStr>,
+}
+
+/// A trailing load for `locodyn curve`: `trailing` (a mass) of one `vehicle` type, or a
+/// `consist` as in [train]; on a `gradient` and an optional curve `radius`, with the
+/// `starting_acceleration` required at the first movement and an optional
+/// `rotating_mass_factor` of the trailing load (default: each vehicle's own).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawLoadCase {
+    pub name: Option<String>,
+    pub trailing: Option<Q>,
+    pub vehicle: Option<SStr>,
+    pub consist: Option<Vec<SStr>>,
+    pub gradient: Option<Q>,
+    pub radius: Option<Q>,
+    pub starting_acceleration: Option<Q>,
+    pub rotating_mass_factor: Option<Q>,
+}
+
+/// The static traction calculation of `locodyn curve`.
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawCurveSection {
+    /// Highest speed of the curve (default: the traction units' maximum speed, at most 200 km/h).
+    pub max_speed: Option<Q>,
+    /// Speed step (default 0.5 km/h).
+    pub step: Option<Q>,
+    /// Speed for the time and distance to reach it.
+    pub target_speed: Option<Q>,
+    /// Load cases (default: the scenario's train on the gradient at its initial position).
+    #[serde(default)]
+    pub load_cases: Vec<RawLoadCase>,
 }
 
 /// The contact patch by its semi-axes at the reference wheel load.
@@ -396,6 +442,9 @@ pub struct RawScenario {
     pub rail: RawRail,
     /// The wheel-rail contact law of the wheels (and of the `polach_peak` adhesion limit).
     pub contact: Option<RawContact>,
+    /// The static traction calculation of `locodyn curve`.
+    #[serde(default)]
+    pub curve: RawCurveSection,
     #[serde(default)]
     pub driver: RawDriver,
     /// Discrete controllers by name.

@@ -1,0 +1,5 @@
+//! Analyses on top of the models: static traction curves and hauling capacity.
+
+pub mod curve;
+
+pub use curve::{traction_curve, CurveSpec, LoadCase, TractionCurve};
