@@ -77,6 +77,9 @@ fn write_csv(path: &Path, sc: &Scenario, c: &TractionCurve) -> std::io::Result<(
     w.flush()
 }
 
+/// A series with its points owned: name, points, markers.
+type Owned = (String, Vec<(f64, f64)>, bool);
+
 fn plot(path: &Path, sc: &Scenario, c: &TractionCurve) -> Result<(), String> {
     let kn = |f: f64| f / 1e3;
     let line = |get: &dyn Fn(&locodyn::analysis::curve::CurvePoint) -> f64| -> Vec<(f64, f64)> {
@@ -92,7 +95,7 @@ fn plot(path: &Path, sc: &Scenario, c: &TractionCurve) -> Result<(), String> {
         |v: Vec<(f64, f64)>| -> Vec<(f64, f64)> { v.into_iter().filter(|p| p.1 <= ymax).collect() };
     let adh = clip(line(&|p| p.adhesion_limit_n));
     let pow = clip(line(&|p| p.power_limit_n));
-    let mut owned: Vec<(String, Vec<(f64, f64)>, bool)> = vec![
+    let mut owned: Vec<Owned> = vec![
         ("adhesion limit".into(), adh, false),
         ("power limit".into(), pow, false),
     ];
