@@ -40,6 +40,7 @@ pub fn to_json(sc: &Scenario, c: &TractionCurve) -> Value {
             "resistance_n": first(&p.resistance_n),
             "resistance_per_case_n": p.resistance_n,
             "load_per_case_n": p.load_n,
+            "acceleration_reserve_per_case_mps2": p.acceleration_reserve_mps2,
         })).collect::<Vec<_>>(),
     })
 }
@@ -57,6 +58,7 @@ fn write_csv(path: &Path, sc: &Scenario, c: &TractionCurve) -> std::io::Result<(
     for (k, _) in sc.curve.load_cases.iter().enumerate() {
         header.push(format!("resistance_case{}_n", k + 1));
         header.push(format!("load_case{}_n", k + 1));
+        header.push(format!("acceleration_reserve_case{}_mps2", k + 1));
     }
     w.write_record(&header)?;
     for p in &c.points {
@@ -68,9 +70,15 @@ fn write_csv(path: &Path, sc: &Scenario, c: &TractionCurve) -> std::io::Result<(
             p.power_limit_n.to_string(),
             p.braking_limit_n.to_string(),
         ];
-        for (r, l) in p.resistance_n.iter().zip(&p.load_n) {
+        for ((r, l), a) in p
+            .resistance_n
+            .iter()
+            .zip(&p.load_n)
+            .zip(&p.acceleration_reserve_mps2)
+        {
             row.push(r.to_string());
             row.push(l.to_string());
+            row.push(a.to_string());
         }
         w.write_record(&row)?;
     }

@@ -97,6 +97,8 @@ pub struct CurvePoint {
     pub resistance_n: Vec<f64>,
     /// Load curve R(V) + M_e a_req of each load case.
     pub load_n: Vec<f64>,
+    /// Acceleration reserve (TE − R)/M_e of each load case [m/s²].
+    pub acceleration_reserve_mps2: Vec<f64>,
 }
 
 /// The figures of one load case.
@@ -268,6 +270,11 @@ pub fn traction_curve(sc: &Scenario, spec: &CurveSpec) -> TractionCurve {
                 .load_cases
                 .iter()
                 .map(|c| resistance(c, v) + effective_mass(c) * c.starting_acceleration_mps2)
+                .collect(),
+            acceleration_reserve_mps2: spec
+                .load_cases
+                .iter()
+                .map(|c| (units.tractive_effort(v) - resistance(c, v)) / effective_mass(c))
                 .collect(),
         })
         .collect();

@@ -559,7 +559,7 @@ fn lower_adhesion(
     field: &str,
 ) -> Option<AdhesionLimit> {
     let f = |k: &str| format!("{field}.{k}");
-    let at = a.law.span();
+    let at = a.law.as_ref().map_or(a.axles.span(), |s| s.span());
     let laws = [
         ("curtius_kniffler", 0),
         ("kother", 1),
@@ -570,7 +570,14 @@ fn lower_adhesion(
         ("general", 6),
         ("polach_peak", 7),
     ];
-    let which = l.choice(&a.law, &f("law"), &laws)?;
+    let which = match &a.law {
+        Some(law) => l.choice(law, &f("law"), &laws)?,
+        None => 0,
+    };
+    let law_name = a
+        .law
+        .as_ref()
+        .map_or("curtius_kniffler".to_string(), |s| s.get().clone());
     let given: [(&str, &Option<Q>); 6] = [
         ("mu0", &a.mu0),
         ("k", &a.k),
@@ -590,11 +597,7 @@ fn lower_adhesion(
             if !allowed.contains(&key) {
                 l.err(
                     q.0.span(),
-                    format!(
-                        "`{}` is not used by the {} adhesion law",
-                        f(key),
-                        a.law.get()
-                    ),
+                    format!("`{}` is not used by the {} adhesion law", f(key), law_name),
                     Some(if allowed.is_empty() {
                         "this law has no coefficients".to_string()
                     } else {

@@ -150,13 +150,14 @@ pub struct RawPowerChain {
     pub efficiency: Q,
 }
 
-/// Adhesion limit F = Σ_axles μ(V) f_rail m_adh g / n. `law`: "curtius_kniffler", "kother",
+/// Adhesion limit F = Σ_axles μ(V) f_rail m_adh g / n. `law`: "curtius_kniffler" (default), "kother",
 /// "nouvion" (mu0), "hyperbolic" (mu0, k per speed), "tbt_ss", "tbt_df4", or "general"
 /// (μ = w (a/(b + V) + c) with V and b in km/h: a plain number, b a speed, c, w plain numbers).
 #[derive(Clone, Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawAdhesion {
-    pub law: SStr,
+    /// Default "curtius_kniffler".
+    pub law: Option<SStr>,
     /// Number of driven axles, spread evenly over the vehicle's length.
     pub axles: Sp<i64>,
     /// Mass on the driven axles (default: the vehicle's mass).
