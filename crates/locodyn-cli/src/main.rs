@@ -59,6 +59,15 @@ enum Command {
     },
     /// Print the JSON Schema of the scenario format.
     Schema,
+    /// Modal analysis about the scenario's initial steady state (controllers off).
+    Modes {
+        scenario: PathBuf,
+        /// Print the result as JSON.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        overrides: Overrides,
+    },
     /// Tractive-effort curve, resistance and load curves and hauling capacity of a scenario.
     Curve {
         scenario: PathBuf,
@@ -119,6 +128,23 @@ fn main() -> ExitCode {
         } => match load(Some(&scenario), &overrides.set) {
             Ok((sc, _)) => match curve::run(&sc, out, json) {
                 Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(1)
+                }
+            },
+            Err(code) => code,
+        },
+        Command::Modes {
+            scenario,
+            json,
+            overrides,
+        } => match load(Some(&scenario), &overrides.set) {
+            Ok((sc, _)) => match locodyn::analysis::modes::at_initial_steady_state(&sc) {
+                Ok((_, _, m)) => {
+                    print_modes(&m, json);
+                    ExitCode::SUCCESS
+                }
                 Err(e) => {
                     eprintln!("error: {e}");
                     ExitCode::from(1)
@@ -192,6 +218,45 @@ fn report(e: &ScenarioError, name: &str, text: &str) {
             eprintln!("{report:?}");
         }
         Origin::CommandLine { .. } => eprintln!("{:?}", Report::new(d)),
+    }
+}
+
+fn print_modes(m: &locodyn::analysis::modes::Modes, json: bool) {
+    if json {
+        let j = serde_json::json!({
+            "modes": m.modes.iter().map(|x| serde_json::json!({
+                "frequency_hz": x.frequency_hz,
+                "undamped_frequency_hz": x.undamped_frequency_hz,
+                "damping_ratio": x.damping_ratio,
+                "dominant": x.dominant,
+            })).collect::<Vec<_>>(),
+            "real_modes": m.real_modes.iter().map(|x| serde_json::json!({
+                "eigenvalue": x.eigenvalue,
+                "dominant": x.dominant,
+            })).collect::<Vec<_>>(),
+        });
+        println!("{}", serde_json::to_string_pretty(&j).expect("json"));
+        return;
+    }
+    println!(
+        "{:>12} {:>14} {:>10}  dominant",
+        "f_d [Hz]", "f_0 [Hz]", "zeta"
+    );
+    for x in &m.modes {
+        println!(
+            "{:>12.3} {:>14.3} {:>10.4}  {}",
+            x.frequency_hz,
+            x.undamped_frequency_hz,
+            x.damping_ratio,
+            x.dominant.join(", ")
+        );
+    }
+    for x in &m.real_modes {
+        println!(
+            "real mode lambda = {:.4} 1/s  {}",
+            x.eigenvalue,
+            x.dominant.join(", ")
+        );
     }
 }
 

@@ -1,5 +1,6 @@
 //! Analyses on top of the models: static traction curves and hauling capacity.
 
 pub mod curve;
+pub mod modes;
 
 pub use curve::{traction_curve, CurveSpec, LoadCase, TractionCurve};

@@ -1155,6 +1155,154 @@ fn lower_train(
     })
 }
 
+/// Rotational damping [N m s/rad].
+const ROTATIONAL_DAMPING: Expect = Expect {
+    dim: Dim::new(2, 1, -1, 0, -1),
+    si_unit: "N*m*s/rad",
+    what: "rotational damping",
+};
+
+fn lower_drives(
+    l: &mut Lower,
+    raw: &BTreeMap<String, RawDrive>,
+    has_contact: bool,
+) -> Option<Vec<DriveSpec>> {
+    use crate::mechanics::{Motor, Node, Spring, Wheel};
+    let mut out = Vec::new();
+    let mut ok = true;
+    let mut names: BTreeMap<String, ()> = BTreeMap::new();
+    for (dname, d) in raw {
+        let f = |k: &str| format!("drives.{dname}.{k}");
+        let mut unique = |l: &mut Lower, s: &SStr| {
+            let n = s.get().trim().to_string();
+            if names.insert(n.clone(), ()).is_some() {
+                l.err(s.span(), format!("the name `{n}` is used twice; node, spring, wheel and motor names are unique in a scenario"), None);
+                false
+            } else {
+                true
+            }
+        };
+        let mut nodes = Vec::new();
+        for (i, n) in d.nodes.iter().enumerate() {
+            ok &= unique(l, &n.name);
+            match l.positive(
+                &n.inertia,
+                Expect::INERTIA,
+                &f(&format!("nodes[{i}].inertia")),
+                false,
+            ) {
+                Some(j) => nodes.push(Node {
+                    name: n.name.get().trim().to_string(),
+                    inertia_kgm2: j,
+                }),
+                None => ok = false,
+            }
+        }
+        let node_index = |l: &mut Lower, s: &SStr, field: &str| -> Option<usize> {
+            let name = s.get().trim();
+            let found = d.nodes.iter().position(|n| n.name.get().trim() == name);
+            if found.is_none() {
+                let help = nearest(name, d.nodes.iter().map(|n| n.name.get().as_str()), 2)
+                    .map(|s| format!("did you mean `{s}`?"));
+                l.err(
+                    s.span(),
+                    format!("`{field}`: no node `{name}` in drive `{dname}`"),
+                    help,
+                );
+            }
+            found
+        };
+        let mut springs = Vec::new();
+        for (i, s) in d.springs.iter().enumerate() {
+            let g = |k: &str| f(&format!("springs[{i}].{k}"));
+            ok &= unique(l, &s.name);
+            let from = node_index(l, &s.from, &g("from"));
+            let to = node_index(l, &s.to, &g("to"));
+            let k = l.positive(
+                &s.stiffness,
+                Expect::TORSIONAL_STIFFNESS,
+                &g("stiffness"),
+                false,
+            );
+            let c = l.opt_positive(&s.damping, ROTATIONAL_DAMPING, &g("damping"), 0.0, true);
+            let r = l.opt_positive(&s.ratio, Expect::RATIO, &g("ratio"), 1.0, false);
+            match (from, to, k, c, r) {
+                (Some(from), Some(to), Some(k), Some(c), Some(ratio)) if from != to => springs
+                    .push(Spring {
+                        name: s.name.get().trim().to_string(),
+                        from,
+                        to,
+                        stiffness_nmprad: k,
+                        damping_nmsprad: c,
+                        ratio,
+                    }),
+                (Some(_), Some(_), Some(_), Some(_), Some(_)) => {
+                    l.err(
+                        s.to.span(),
+                        format!("`{}`: a spring joins two different nodes", g("to")),
+                        None,
+                    );
+                    ok = false;
+                }
+                _ => ok = false,
+            }
+        }
+        let mut wheels = Vec::new();
+        for (i, w) in d.wheels.iter().enumerate() {
+            let g = |k: &str| f(&format!("wheels[{i}].{k}"));
+            ok &= unique(l, &w.name);
+            let node = node_index(l, &w.node, &g("node"));
+            let r = l.positive(&w.radius, Expect::LENGTH, &g("radius"), false);
+            let q = l.positive(&w.load, Expect::FORCE, &g("load"), false);
+            let off = l.opt_positive(&w.offset, Expect::LENGTH, &g("offset"), 0.0, true);
+            match (node, r, q, off) {
+                (Some(node), Some(radius_m), Some(load_n), Some(offset_m)) => wheels.push(Wheel {
+                    name: w.name.get().trim().to_string(),
+                    node,
+                    radius_m,
+                    load_n,
+                    offset_m,
+                    leading: w.leading.unwrap_or(false),
+                }),
+                _ => ok = false,
+            }
+        }
+        if !wheels.is_empty() && !has_contact {
+            l.err(
+                d.wheels[0].name.span(),
+                format!("drive `{dname}` has wheels but the scenario has no [contact] section"),
+                Some("add [contact] with model = \"polach\" or \"curve\"".into()),
+            );
+            ok = false;
+        }
+        let mut motors = Vec::new();
+        for (i, m) in d.motors.iter().enumerate() {
+            let g = |k: &str| f(&format!("motors[{i}].{k}"));
+            ok &= unique(l, &m.name);
+            let node = node_index(l, &m.node, &g("node"));
+            let r = l.opt_positive(&m.ratio, Expect::RATIO, &g("ratio"), 1.0, false);
+            let t = l.q(&m.torque, Expect::TORQUE, &g("torque"));
+            match (node, r, t) {
+                (Some(node), Some(ratio), Some(torque_nm)) => motors.push(Motor {
+                    name: m.name.get().trim().to_string(),
+                    node,
+                    ratio,
+                    torque_nm,
+                }),
+                _ => ok = false,
+            }
+        }
+        out.push(DriveSpec {
+            name: dname.clone(),
+            nodes,
+            springs,
+            wheels,
+            motors,
+        });
+    }
+    ok.then_some(out)
+}
+
 fn lower_curve_section(
     l: &mut Lower,
     raw: &RawCurveSection,
@@ -1612,6 +1760,7 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
     let train = lower_train(l, raw, &vehicles);
     let track = lower_track(l, &raw.track, train.as_ref().map(|t| t.curve_resistance));
     let rail = lower_rail(l, &raw.rail);
+    let drives = lower_drives(l, &raw.drives, raw.contact.is_some());
     let curve = match (&train, &track) {
         (Some(t), Some(tr)) => lower_curve_section(l, &raw.curve, &vehicles, t, tr),
         _ => None,
@@ -1672,6 +1821,7 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
             None => None,
         },
         curve: curve?,
+        drives: drives?,
         driver: driver?,
         controllers: controllers?,
         solver: solver?,

@@ -193,6 +193,16 @@ pub struct OutputSettings {
     pub signals: Option<Vec<Located<String>>>,
 }
 
+/// A drive network as the scenario describes it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DriveSpec {
+    pub name: String,
+    pub nodes: Vec<crate::mechanics::Node>,
+    pub springs: Vec<crate::mechanics::Spring>,
+    pub wheels: Vec<crate::mechanics::Wheel>,
+    pub motors: Vec<crate::mechanics::Motor>,
+}
+
 /// A complete, validated scenario.
 #[derive(Clone, Debug)]
 pub struct Scenario {
@@ -206,6 +216,8 @@ pub struct Scenario {
     pub contact: Option<crate::contact::ContactLaw>,
     /// What `locodyn curve` computes.
     pub curve: crate::analysis::CurveSpec,
+    /// Drive networks (their state offsets are set when the system is assembled).
+    pub drives: Vec<DriveSpec>,
     pub driver: Driver,
     pub controllers: Vec<ControllerSpec>,
     pub solver: SolverSettings,

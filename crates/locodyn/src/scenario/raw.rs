@@ -185,6 +185,68 @@ pub struct RawStretch {
     pub condition: Option<SStr>,
 }
 
+/// A rotational inertia of a drive.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawNode {
+    pub name: SStr,
+    pub inertia: Q,
+}
+
+/// A spring-damper between two nodes (twist = angle of `from`/ratio − angle of `to`).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawSpring {
+    pub name: SStr,
+    pub from: SStr,
+    pub to: SStr,
+    pub stiffness: Q,
+    /// Default 0.
+    pub damping: Option<Q>,
+    /// Speed ratio from/to of a gear mesh (default 1).
+    pub ratio: Option<Q>,
+}
+
+/// A wheel of a drive on the rail.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawWheel {
+    pub name: SStr,
+    pub node: SStr,
+    pub radius: Q,
+    /// Static wheel load.
+    pub load: Q,
+    /// Distance behind the train's front (default 0).
+    pub offset: Option<Q>,
+    /// The train's first axle, for the rail condition (default false).
+    pub leading: Option<bool>,
+}
+
+/// A motor of a drive: torque on a node through a ratio.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawMotor {
+    pub name: SStr,
+    pub node: SStr,
+    /// T_node = ratio × T_motor (default 1).
+    pub ratio: Option<Q>,
+    /// Constant torque at the motor shaft.
+    pub torque: Q,
+}
+
+/// A drive network: nodes, springs, wheels and motors, named; names are unique in the scenario.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawDrive {
+    pub nodes: Vec<RawNode>,
+    #[serde(default)]
+    pub springs: Vec<RawSpring>,
+    #[serde(default)]
+    pub wheels: Vec<RawWheel>,
+    #[serde(default)]
+    pub motors: Vec<RawMotor>,
+}
+
 /// A trailing load for `locodyn curve`: `trailing` (a mass) of one `vehicle` type, or a
 /// `consist` as in [train]; on a `gradient` and an optional curve `radius`, with the
 /// `starting_acceleration` required at the first movement and an optional
@@ -446,6 +508,9 @@ pub struct RawScenario {
     /// The static traction calculation of `locodyn curve`.
     #[serde(default)]
     pub curve: RawCurveSection,
+    /// Drive networks by name; their wheels drive the train through the [contact] law.
+    #[serde(default)]
+    pub drives: BTreeMap<String, RawDrive>,
     #[serde(default)]
     pub driver: RawDriver,
     /// Discrete controllers by name.

@@ -1,6 +1,7 @@
 //! The energy ledger of a run.
 //!
-//! Balance: ΔE_kin + ΔE_pot = W_traction − D_resistance − D_curve, where the work and dissipation
+//! Balance: ΔE_kin + ΔE_pot + ΔE_rot + ΔE_elastic = W_traction + W_motor − D_resistance − D_curve
+//! − D_dampers − D_contact, where the work and dissipation
 //! terms are quadratures integrated with the dynamics and the energies are evaluated from the
 //! initial and final states (E_pot from the track's elevation, not from the integrated gravity
 //! work, so the balance checks the integration). The integrated gravity work is reported too; it
@@ -17,6 +18,13 @@ pub struct EnergyLedger {
     pub gravity_work_j: f64,
     pub kinetic_energy_change_j: f64,
     pub potential_energy_change_j: f64,
+    pub motor_work_j: f64,
+    pub damper_dissipation_j: f64,
+    pub contact_dissipation_j: f64,
+    /// Change of the drives' rotational kinetic energy.
+    pub rotational_energy_change_j: f64,
+    /// Change of the drives' elastic energy.
+    pub elastic_energy_change_j: f64,
     /// ΔE_kin + ΔE_pot − W_traction + D_resistance + D_curve.
     pub residual_j: f64,
     /// |residual| divided by the largest term of the balance.
@@ -35,8 +43,18 @@ impl EnergyLedger {
         let d_r = q(LedgerTerm::ResistanceDissipation);
         let d_c = q(LedgerTerm::CurveDissipation);
         let w_g = q(LedgerTerm::GravityWork);
-        let residual = dkin + dpot - w_t + d_r + d_c;
-        let largest = [dkin, dpot, w_t, d_r, d_c]
+        let w_m = q(LedgerTerm::MotorWork);
+        let d_d = q(LedgerTerm::DamperDissipation);
+        let d_k = q(LedgerTerm::ContactDissipation);
+        let (mut drot, mut dela) = (0.0, 0.0);
+        for net in &system.networks {
+            let (k1, e1) = net.energies(y1);
+            let (k0, e0) = net.energies(y0);
+            drot += k1 - k0;
+            dela += e1 - e0;
+        }
+        let residual = dkin + dpot + drot + dela - w_t - w_m + d_r + d_c + d_d + d_k;
+        let largest = [dkin, dpot, drot, dela, w_t, w_m, d_r, d_c, d_d, d_k]
             .iter()
             .fold(0.0f64, |a, b| a.max(b.abs()));
         EnergyLedger {
@@ -46,6 +64,11 @@ impl EnergyLedger {
             gravity_work_j: w_g,
             kinetic_energy_change_j: dkin,
             potential_energy_change_j: dpot,
+            motor_work_j: w_m,
+            damper_dissipation_j: d_d,
+            contact_dissipation_j: d_k,
+            rotational_energy_change_j: drot,
+            elastic_energy_change_j: dela,
             residual_j: residual,
             balance_rel_error: if largest > 0.0 {
                 residual.abs() / largest

@@ -280,14 +280,14 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
     let mut controllers = Controllers::new(&sc.controllers);
 
     // Initial state.
-    let mut y0 = vec![0.0; n];
-    y0[X] = sc.train.initial_position_m;
-    y0[V] = sc.train.initial_speed_mps;
+    let mut y0 = system.initial_state(sc.train.initial_position_m, sc.train.initial_speed_mps);
     if sc.solver.initialisation == Initialisation::Steady {
-        let unknown = if controllers.speed.is_empty() {
+        let unknown = if !controllers.speed.is_empty() {
+            SteadyUnknown::Throttle
+        } else if system.networks.is_empty() {
             SteadyUnknown::Speed
         } else {
-            SteadyUnknown::Throttle
+            SteadyUnknown::Nothing
         };
         let st = steady::solve(&system, &y0, unknown)
             .map_err(|e| SetupError(format!("steady-state initialisation: {e}")))?;

@@ -4,8 +4,9 @@
 //! The unknowns are the free states (those no boundary condition fixes: the traction lags now,
 //! twists and wheel speeds once drives exist) and one more: with a speed controller, the
 //! throttle that holds the initial speed (the controller is trimmed to it); without one, the
-//! balancing speed for the driver's throttle at t = 0. The residuals are the derivatives of the
-//! free states and the acceleration.
+//! balancing speed for the driver's throttle at t = 0; with drives and no speed controller,
+//! nothing more (speed and motor torques are given, SD1's steady start). The residuals are the
+//! derivatives of the free states and the acceleration, solved by damped Gauss-Newton (SVD).
 
 use super::system::{Inputs, System, V};
 
@@ -28,18 +29,25 @@ pub enum SteadyUnknown {
     Throttle,
     /// Solve for the speed at the given throttle.
     Speed,
+    /// Keep the speed and the inputs: solve only for the free states (a drive at a given
+    /// speed and motor torque). The acceleration stays a residual, so the problem is solved
+    /// in the least-squares sense and must close for the state to be steady.
+    Nothing,
 }
 
 /// Solves for a steady state near `y0`.
 pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<SteadyState, String> {
     let free = system.free_states();
-    let n = free.len() + 1;
+    let extra = usize::from(unknown != SteadyUnknown::Nothing);
+    let n = free.len() + extra;
+    let m = free.len() + 1;
     let nominal = system.nominal();
     let mut z: Vec<f64> = free.iter().map(|&i| y0[i]).collect();
-    z.push(match unknown {
-        SteadyUnknown::Throttle => 0.5,
-        SteadyUnknown::Speed => y0[V].max(1.0),
-    });
+    match unknown {
+        SteadyUnknown::Throttle => z.push(0.5),
+        SteadyUnknown::Speed => z.push(y0[V].max(1.0)),
+        SteadyUnknown::Nothing => {}
+    }
     let mut y = y0.to_vec();
     let mut dy = vec![0.0; system.len()];
     let mut residual = |z: &[f64], r: &mut [f64]| {
@@ -54,17 +62,18 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
                 y[V] = z[n - 1];
                 Inputs::default()
             }
+            SteadyUnknown::Nothing => Inputs::default(),
         };
         system.rhs(0.0, &y, &inputs, &mut dy);
         for (k, &i) in free.iter().enumerate() {
             r[k] = dy[i] / nominal[i];
         }
-        r[n - 1] = dy[V];
+        r[m - 1] = dy[V];
     };
-    let mut r = vec![0.0; n];
-    let mut jac = vec![0.0; n * n];
-    let mut rp = vec![0.0; n];
-    let mut rm = vec![0.0; n];
+    let mut r = vec![0.0; m];
+    let mut jac = vec![0.0; m * n];
+    let mut rp = vec![0.0; m];
+    let mut rm = vec![0.0; m];
     for iteration in 0..60 {
         residual(&z, &mut r);
         let norm = r.iter().fold(0.0f64, |a, b| a.max(b.abs()));
@@ -78,11 +87,11 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
             residual(&zp, &mut rp);
             zp[j] -= 2.0 * h;
             residual(&zp, &mut rm);
-            for i in 0..n {
+            for i in 0..m {
                 jac[i * n + j] = (rp[i] - rm[i]) / (2.0 * h);
             }
         }
-        let step = solve_dense(&jac, &r, n).ok_or_else(|| {
+        let step = solve_dense(&jac, &r, m, n).ok_or_else(|| {
             "the steady-state Jacobian is singular: the acceleration does not depend on the unknown".to_string()
         })?;
         // Damped Newton: halve the step until the residual decreases.
@@ -108,6 +117,8 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
         match unknown {
             SteadyUnknown::Throttle => "the traction cannot hold the initial speed",
             SteadyUnknown::Speed => "there is no balancing speed for the driver's throttle",
+            SteadyUnknown::Nothing =>
+                "the drives' torques do not balance the resistance at the initial speed",
         }
     ))
 }
@@ -121,13 +132,13 @@ fn finish(
     iterations: usize,
     residual: f64,
 ) -> Result<SteadyState, String> {
-    let n = z.len();
     let mut state = y0.to_vec();
     for (k, &i) in free.iter().enumerate() {
         state[i] = z[k];
     }
-    let last = z[n - 1];
+    let last = z.last().copied().unwrap_or(0.0);
     let throttle_limit = match unknown {
+        SteadyUnknown::Nothing => None,
         SteadyUnknown::Throttle => {
             if !(0.0..=1.0).contains(&last) {
                 return Err(format!(
@@ -164,9 +175,16 @@ fn finish(
     })
 }
 
-/// Solves J x = r with nalgebra's LU decomposition (J row-major).
-fn solve_dense(jac: &[f64], r: &[f64], n: usize) -> Option<Vec<f64>> {
-    let a = nalgebra::DMatrix::from_row_slice(n, n, jac);
+/// Solves J x = r (J m × n, row-major, m ≥ n) in the least-squares sense by nalgebra's SVD.
+fn solve_dense(jac: &[f64], r: &[f64], m: usize, n: usize) -> Option<Vec<f64>> {
+    let a = nalgebra::DMatrix::from_row_slice(m, n, jac);
     let b = nalgebra::DVector::from_column_slice(r);
-    a.lu().solve(&b).map(|x| x.iter().copied().collect())
+    let svd = a.svd(true, true);
+    let smax = svd.singular_values.max();
+    if smax.is_nan() || smax <= 0.0 {
+        return None;
+    }
+    svd.solve(&b, smax * 1e-12)
+        .ok()
+        .map(|x| x.iter().copied().collect())
 }

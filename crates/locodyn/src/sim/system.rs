@@ -5,6 +5,7 @@
 //! curve resistance, work of gravity), integrated by the same solver as the dynamics so that the
 //! ledger closes to the integration tolerance.
 
+use crate::mechanics::{Network, WheelSite};
 use crate::real::Real;
 use crate::scenario::{Scenario, Schedule};
 use crate::track::CurveResistance;
@@ -26,14 +27,23 @@ pub enum LedgerTerm {
     CurveDissipation,
     /// −∫ F_G v dt: work of gravity.
     GravityWork,
+    /// ∫ T ω dt: work of the drives' motors.
+    MotorWork,
+    /// ∫ c θ̇² dt: dissipation of the drives' dampers.
+    DamperDissipation,
+    /// ∫ F (ω r − v) dt: dissipation in the wheel-rail contacts.
+    ContactDissipation,
 }
 
 impl LedgerTerm {
-    pub const ALL: [LedgerTerm; 4] = [
+    pub const ALL: [LedgerTerm; 7] = [
         LedgerTerm::TractionWork,
         LedgerTerm::ResistanceDissipation,
         LedgerTerm::CurveDissipation,
         LedgerTerm::GravityWork,
+        LedgerTerm::MotorWork,
+        LedgerTerm::DamperDissipation,
+        LedgerTerm::ContactDissipation,
     ];
     pub fn key(self) -> &'static str {
         match self {
@@ -41,6 +51,9 @@ impl LedgerTerm {
             LedgerTerm::ResistanceDissipation => "resistance_dissipation_j",
             LedgerTerm::CurveDissipation => "curve_resistance_dissipation_j",
             LedgerTerm::GravityWork => "gravity_work_j",
+            LedgerTerm::MotorWork => "motor_work_j",
+            LedgerTerm::DamperDissipation => "damper_dissipation_j",
+            LedgerTerm::ContactDissipation => "contact_dissipation_j",
         }
     }
 }
@@ -71,6 +84,8 @@ struct TractionSlot {
 #[derive(Clone, Debug)]
 pub struct System {
     pub train: PointMassTrain,
+    /// The drive networks, their states after the traction lags.
+    pub networks: Vec<Network>,
     traction: Vec<TractionSlot>,
     throttle: Schedule,
     ledger_start: usize,
@@ -117,6 +132,28 @@ impl System {
             });
             traction.push(TractionSlot { vehicle: i, state });
         }
+        let mut networks = Vec::new();
+        for d in &sc.drives {
+            let omega0 = state_names.len();
+            for n in &d.nodes {
+                state_names.push(format!("{}_omega_radps", n.name));
+                nominal.push(10.0);
+            }
+            let theta0 = state_names.len();
+            for sp in &d.springs {
+                state_names.push(format!("{}_twist_rad", sp.name));
+                nominal.push(1e-3);
+            }
+            networks.push(Network {
+                nodes: d.nodes.clone(),
+                springs: d.springs.clone(),
+                wheels: d.wheels.clone(),
+                motors: d.motors.clone(),
+                contact: sc.contact.clone(),
+                omega0,
+                theta0,
+            });
+        }
         let ledger_start = state_names.len();
         let energy_scale = 0.5 * train.effective_mass_kg * 10.0f64.powi(2);
         for term in LedgerTerm::ALL {
@@ -126,6 +163,7 @@ impl System {
         System {
             n: state_names.len(),
             train,
+            networks,
             traction,
             throttle: sc.driver.throttle.clone(),
             ledger_start,
@@ -147,6 +185,23 @@ impl System {
         &self.state_names
     }
 
+    /// The weight w of state i in the energy ½ w y_i²: J of a node speed, k of a twist, the
+    /// effective mass of the train's speed; 1/nominal² for any other state.
+    pub fn energy_weight(&self, i: usize) -> f64 {
+        if i == V {
+            return self.train.effective_mass_kg;
+        }
+        for net in &self.networks {
+            if (net.omega0..net.omega0 + net.nodes.len()).contains(&i) {
+                return net.nodes[i - net.omega0].inertia_kgm2;
+            }
+            if (net.theta0..net.theta0 + net.springs.len()).contains(&i) {
+                return net.springs[i - net.theta0].stiffness_nmprad;
+            }
+        }
+        1.0 / self.nominal[i].powi(2)
+    }
+
     /// A magnitude per state: absolute tolerance = atol × nominal.
     pub fn nominal(&self) -> &[f64] {
         &self.nominal
@@ -156,15 +211,36 @@ impl System {
         self.ledger_start + term as usize
     }
 
-    /// Indices of the states a steady-state solve may change: the traction lags.
+    /// Indices of the states a steady-state solve may change: the traction lags and the
+    /// drives' speeds and twists.
     pub fn free_states(&self) -> Vec<usize> {
-        self.traction.iter().filter_map(|s| s.state).collect()
+        let mut v: Vec<usize> = self.traction.iter().filter_map(|s| s.state).collect();
+        for net in &self.networks {
+            v.extend(net.omega0..net.omega0 + net.state_count());
+        }
+        v
+    }
+
+    /// The initial state for a given front position and speed: drive nodes at the rolling
+    /// speed of their drive's first wheel, springs relaxed, traction lags at zero.
+    pub fn initial_state(&self, x_m: f64, v_mps: f64) -> Vec<f64> {
+        let mut y = vec![0.0; self.n];
+        y[X] = x_m;
+        y[V] = v_mps;
+        for net in &self.networks {
+            if let Some(w) = net.wheels.first() {
+                for k in 0..net.nodes.len() {
+                    y[net.omega0 + k] = v_mps / w.radius_m;
+                }
+            }
+        }
+        y
     }
 
     /// Times where the right-hand side has a kink or a step in time.
     pub fn time_breakpoints(&self) -> Vec<f64> {
         let mut v: Vec<f64> = self.throttle.breakpoints().collect();
-        if self.has_adhesion_limits() {
+        if self.has_adhesion_limits() || self.networks.iter().any(|n| !n.wheels.is_empty()) {
             v.extend(self.train.rail.time_breakpoints());
         }
         v
@@ -185,12 +261,54 @@ impl System {
         if self.has_adhesion_limits() {
             v.push("adhesion_limit_n".into());
         }
+        let mut motor = 0;
+        for net in &self.networks {
+            v.extend(net.nodes.iter().map(|n| format!("{}_omega_radps", n.name)));
+            v.extend(net.springs.iter().map(|s| format!("{}_torque_nm", s.name)));
+            for w in &net.wheels {
+                v.push(format!("{}_force_n", w.name));
+                v.push(format!("{}_slip_velocity_mps", w.name));
+            }
+            for m in &net.motors {
+                motor += 1;
+                v.push(format!("motor{motor}_torque_nm"));
+                v.push(format!("{}_torque_nm", m.name));
+            }
+        }
         v
     }
 
     /// The number of signals [`System::signals`] writes.
     pub fn signal_count(&self) -> usize {
-        BASE_SIGNALS.len() + usize::from(self.has_adhesion_limits())
+        let net: usize = self
+            .networks
+            .iter()
+            .map(|n| n.nodes.len() + n.springs.len() + 2 * n.wheels.len() + 2 * n.motors.len())
+            .sum();
+        BASE_SIGNALS.len() + usize::from(self.has_adhesion_limits()) + net
+    }
+
+    /// Where the wheels run at time t with the train's front at x.
+    #[inline]
+    fn site(&self, t: f64, x: f64) -> WheelSite<'_> {
+        WheelSite {
+            t,
+            x_m: x,
+            rail: &self.train.rail,
+            track: &self.train.track,
+        }
+    }
+
+    /// Σ of the drives' wheel forces on the train [N].
+    #[inline]
+    fn wheel_forces<S: Real>(&self, t: f64, y: &[S]) -> S {
+        let mut f = S::zero();
+        for net in &self.networks {
+            for k in 0..net.wheels.len() {
+                f += net.wheel_force(k, y, y[V], self.site(t, y[X].re())).0;
+            }
+        }
+        f
     }
 
     /// Total adhesion limit [N] of the units that have one.
@@ -242,7 +360,7 @@ impl System {
     #[inline]
     pub fn forces<S: Real>(&self, t: f64, y: &[S], inputs: &Inputs) -> TrainForces<S> {
         let u = self.throttle(t, inputs);
-        let f = self.traction(t, y, u, None);
+        let f = self.traction(t, y, u, None) + self.wheel_forces(t, y);
         self.train.forces(y[X], y[V], f)
     }
 
@@ -250,16 +368,30 @@ impl System {
     #[inline]
     pub fn rhs<S: Real>(&self, t: f64, y: &[S], inputs: &Inputs, dy: &mut [S]) {
         let u = self.throttle(t, inputs);
-        let f_t = self.traction(t, y, u, Some(dy));
+        let f_units = self.traction(t, y, u, Some(dy));
         let v = y[V];
-        let forces = self.train.forces(y[X], v, f_t);
+        let (mut f_wheels, mut motor, mut damping, mut contact) =
+            (S::zero(), S::zero(), S::zero(), S::zero());
+        for net in &self.networks {
+            let p = net.rhs(y, v, self.site(t, y[X].re()), dy);
+            f_wheels += p.traction_force;
+            motor += p.motor;
+            damping += p.damping;
+            contact += p.contact;
+        }
+        let forces = self.train.forces(y[X], v, f_units + f_wheels);
         dy[X] = v;
         dy[V] = forces.net() / self.train.effective_mass_kg;
         let l = self.ledger_start;
-        dy[l] = forces.traction * v;
+        // The wheels' work on the train is internal to the ledger: motor work minus the
+        // drives' dissipation reaches the train through them.
+        dy[l] = f_units * v;
         dy[l + 1] = forces.resistance * v;
         dy[l + 2] = forces.curve_resistance * v;
         dy[l + 3] = -(forces.gravity * v);
+        dy[l + 4] = motor;
+        dy[l + 5] = damping;
+        dy[l + 6] = contact;
     }
 
     /// Writes the signals of [`System::signal_names`] at (t, y) into `out`.
@@ -277,8 +409,31 @@ impl System {
         out[8] = forces.curve_resistance;
         out[9] = forces.gravity;
         out[10] = self.throttle(t, inputs);
+        let mut k = BASE_SIGNALS.len();
         if self.has_adhesion_limits() {
-            out[11] = self.adhesion_limit_total(t, y);
+            out[k] = self.adhesion_limit_total(t, y);
+            k += 1;
+        }
+        for net in &self.networks {
+            for i in 0..net.nodes.len() {
+                out[k] = y[net.omega0 + i];
+                k += 1;
+            }
+            for i in 0..net.springs.len() {
+                out[k] = net.spring_torque(i, y).0;
+                k += 1;
+            }
+            for i in 0..net.wheels.len() {
+                let (f, slip) = net.wheel_force(i, y, y[V], self.site(t, y[X]));
+                out[k] = f;
+                out[k + 1] = slip;
+                k += 2;
+            }
+            for m in &net.motors {
+                out[k] = m.torque_nm;
+                out[k + 1] = m.torque_nm;
+                k += 2;
+            }
         }
     }
 }

@@ -1,0 +1,154 @@
+//! Modal analysis: the eigenvalues of the system linearised about an operating point.
+//!
+//! The Jacobian is exact: one dual-number evaluation of the right-hand side per state (the
+//! same model the integrator runs, contact slope dF/dw included, so a falling adhesion curve
+//! shows up as negative damping). The position x and the energy-ledger quadratures are left out
+//! (they do not feed back). Eigenvalues from nalgebra's real Schur form; each eigenvector by
+//! inverse iteration with the complex shift λ(1 + 1e-10), to name the dominant states.
+//!
+//! For an eigenvalue λ: damped frequency |Im λ|/2π, undamped frequency |λ|/2π, damping ratio
+//! −Re λ/|λ|. Oscillatory modes (Im λ > 0, one of each pair) are sorted by frequency; real modes
+//! are listed apart; modes with |λ| below 1e-9 of the largest are neutral or rigid-body modes
+//! and are left out.
+
+use nalgebra::{Complex, DMatrix, DVector};
+use num_dual::Dual64;
+
+use crate::sim::system::{Inputs, System, X};
+
+/// An oscillatory mode.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mode {
+    pub frequency_hz: f64,
+    pub undamped_frequency_hz: f64,
+    pub damping_ratio: f64,
+    /// The states with the largest shares of the mode's kinetic and elastic energy.
+    pub dominant: Vec<String>,
+}
+
+/// A real (overdamped) mode.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RealMode {
+    pub eigenvalue: f64,
+    pub dominant: Vec<String>,
+}
+
+/// All modes at one operating point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Modes {
+    pub modes: Vec<Mode>,
+    pub real_modes: Vec<RealMode>,
+}
+
+/// The Jacobian ∂f/∂y over the dynamic states `keep` at state y (t = 0, inputs frozen).
+pub fn jacobian(system: &System, y: &[f64], inputs: &Inputs, keep: &[usize]) -> DMatrix<f64> {
+    let n = system.len();
+    let m = keep.len();
+    let mut jac = DMatrix::zeros(m, m);
+    let mut yd: Vec<Dual64> = y.iter().map(|&v| Dual64::from(v)).collect();
+    let mut dd = vec![Dual64::from(0.0); n];
+    for (col, &j) in keep.iter().enumerate() {
+        yd[j].eps = 1.0;
+        system.rhs(0.0, &yd, inputs, &mut dd);
+        yd[j].eps = 0.0;
+        for (row, &i) in keep.iter().enumerate() {
+            jac[(row, col)] = dd[i].eps;
+        }
+    }
+    jac
+}
+
+/// The states that take part in the dynamics: all but x and the ledger quadratures.
+pub fn dynamic_states(system: &System) -> Vec<usize> {
+    let ledger = system.ledger_index(crate::sim::LedgerTerm::TractionWork);
+    (0..ledger).filter(|&i| i != X).collect()
+}
+
+fn eigenvector(a: &DMatrix<f64>, lambda: Complex<f64>) -> Option<DVector<Complex<f64>>> {
+    let n = a.nrows();
+    let shift = lambda * (1.0 + 1e-10) + Complex::new(1e-12, 1e-12);
+    let mut m: DMatrix<Complex<f64>> = a.map(|x| Complex::new(x, 0.0));
+    for i in 0..n {
+        m[(i, i)] -= shift;
+    }
+    let lu = m.lu();
+    let mut v = DVector::from_element(n, Complex::new(1.0, 0.3));
+    for _ in 0..3 {
+        v = lu.solve(&v)?;
+        let norm = v.norm();
+        if !(norm.is_finite() && norm > 0.0) {
+            return None;
+        }
+        v /= Complex::new(norm, 0.0);
+    }
+    Some(v)
+}
+
+/// The states holding at least 30 % of the largest share of the mode's energy, largest first
+/// (energy ½ w |v_i|² with w = J for a node speed, k for a twist, M_e for the train speed).
+fn dominant(system: &System, keep: &[usize], v: &DVector<Complex<f64>>) -> Vec<String> {
+    let mags: Vec<f64> = keep
+        .iter()
+        .enumerate()
+        .map(|(r, &i)| 0.5 * system.energy_weight(i) * v[r].norm_sqr())
+        .collect();
+    let max = mags.iter().copied().fold(0.0, f64::max);
+    let mut idx: Vec<usize> = (0..keep.len()).filter(|&r| mags[r] >= 0.3 * max).collect();
+    idx.sort_by(|&a, &b| mags[b].total_cmp(&mags[a]));
+    idx.iter()
+        .map(|&r| system.state_names()[keep[r]].clone())
+        .collect()
+}
+
+/// The modes of the system linearised at state y with the given (frozen) inputs.
+pub fn modes(system: &System, y: &[f64], inputs: &Inputs) -> Modes {
+    let keep = dynamic_states(system);
+    let a = jacobian(system, y, inputs, &keep);
+    let eig = a.clone().complex_eigenvalues();
+    let largest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let mut modes = Vec::new();
+    let mut real_modes = Vec::new();
+    for l in eig.iter() {
+        let mag = l.norm();
+        if mag <= 1e-9 * largest {
+            continue;
+        }
+        let dom = eigenvector(&a, *l)
+            .map(|v| dominant(system, &keep, &v))
+            .unwrap_or_default();
+        if l.im.abs() <= 1e-9 * mag {
+            real_modes.push(RealMode {
+                eigenvalue: l.re,
+                dominant: dom,
+            });
+        } else if l.im > 0.0 {
+            modes.push(Mode {
+                frequency_hz: l.im / (2.0 * std::f64::consts::PI),
+                undamped_frequency_hz: mag / (2.0 * std::f64::consts::PI),
+                damping_ratio: -l.re / mag,
+                dominant: dom,
+            });
+        }
+    }
+    modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+    real_modes.sort_by(|a, b| b.eigenvalue.total_cmp(&a.eigenvalue));
+    Modes { modes, real_modes }
+}
+
+/// The modes at the scenario's initial steady state, controllers off (commands frozen at
+/// their initial values, the rail condition of t = 0).
+pub fn at_initial_steady_state(
+    sc: &crate::scenario::Scenario,
+) -> Result<(System, Vec<f64>, Modes), String> {
+    use crate::sim::steady::{self, SteadyUnknown};
+    let system = System::new(sc);
+    let y0 = system.initial_state(sc.train.initial_position_m, sc.train.initial_speed_mps);
+    let unknown = if system.networks.is_empty() {
+        SteadyUnknown::Speed
+    } else {
+        SteadyUnknown::Nothing
+    };
+    let st = steady::solve(&system, &y0, unknown).map_err(|e| format!("operating point: {e}"))?;
+    let m = modes(&system, &st.state, &Inputs::default());
+    Ok((system, st.state, m))
+}

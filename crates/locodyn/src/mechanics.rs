@@ -1,0 +1,189 @@
+//! One-dimensional mechanical networks of drive trains, in the manner of Modelica's
+//! Mechanics.Rotational: rotational inertias as nodes; spring-dampers (with an optional ratio,
+//! for an elastic gear mesh) between two nodes; wheels, which link a node's rotation to the
+//! train's translation through the wheel-rail contact; motors, which apply a torque to a node.
+//! The user draws any topology; nothing is hard-wired.
+//!
+//! States: the angular speed ω of every node and the twist θ of every spring (twist
+//! coordinates keep the elastic states small and accurate, design notes). With
+//! θ̇ = ω_a/n − ω_b for a spring of ratio n from node a to node b:
+//!
+//! ```text
+//! M_s   = k θ + c θ̇                       spring torque (on b, and −M_s/n on a)
+//! F_w   = F_contact(Q, ω r − v, v)         wheel: creep force on the train, −r F_w on its node
+//! J dω/dt = Σ torques on the node,  dθ/dt = ω_a/n − ω_b
+//! ```
+//!
+//! Energy: ½ J ω² per node, ½ k θ² per spring; dissipation c θ̇² per spring and F_w (ω r − v)
+//! per wheel; motor work T ω.
+
+use crate::contact::{AxleRole, ContactLaw, RailCondition};
+use crate::real::Real;
+use crate::track::Track;
+
+/// A rotational inertia.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Node {
+    pub name: String,
+    pub inertia_kgm2: f64,
+}
+
+/// A spring-damper between two nodes: twist θ = φ_from/ratio − φ_to.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spring {
+    pub name: String,
+    pub from: usize,
+    pub to: usize,
+    pub stiffness_nmprad: f64,
+    pub damping_nmsprad: f64,
+    /// Speed ratio from → to (a gear mesh); 1 for a coupling or a shaft.
+    pub ratio: f64,
+}
+
+/// A wheel on the rail: its node's rotation drives the train through the contact.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Wheel {
+    pub name: String,
+    pub node: usize,
+    pub radius_m: f64,
+    pub load_n: f64,
+    /// Distance behind the train's front [m], for the rail condition under it.
+    pub offset_m: f64,
+    /// The first axle of the train (rail condition: leading axle).
+    pub leading: bool,
+}
+
+/// A motor: torque on a node through a ratio (T_node = ratio × T_motor).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Motor {
+    pub name: String,
+    pub node: usize,
+    pub ratio: f64,
+    /// Torque at the motor shaft [N m] (held constant; controllers arrive with the control issue).
+    pub torque_nm: f64,
+}
+
+/// A drive network with its state offsets in the system's state vector.
+#[derive(Clone, Debug)]
+pub struct Network {
+    pub nodes: Vec<Node>,
+    pub springs: Vec<Spring>,
+    pub wheels: Vec<Wheel>,
+    pub motors: Vec<Motor>,
+    /// The contact law of the wheels (the scenario requires one when there are wheels).
+    pub contact: Option<ContactLaw>,
+    /// Index of the first node speed; node k is at omega0 + k.
+    pub omega0: usize,
+    /// Index of the first twist; spring k is at theta0 + k.
+    pub theta0: usize,
+}
+
+/// Where and when the wheels run: time, the train's front position, the rail condition and
+/// the line.
+#[derive(Clone, Copy)]
+pub struct WheelSite<'a> {
+    pub t: f64,
+    pub x_m: f64,
+    pub rail: &'a RailCondition,
+    pub track: &'a Track,
+}
+
+/// Powers of a network at one instant, for the energy ledger [W].
+#[derive(Clone, Copy, Debug)]
+pub struct NetworkPowers<S> {
+    pub traction_force: S,
+    pub motor: S,
+    pub damping: S,
+    pub contact: S,
+}
+
+impl Network {
+    pub fn state_count(&self) -> usize {
+        self.nodes.len() + self.springs.len()
+    }
+
+    /// Spring torque [N m] and twist rate [rad/s] at state y.
+    #[inline]
+    pub fn spring_torque<S: Real>(&self, k: usize, y: &[S]) -> (S, S) {
+        let s = &self.springs[k];
+        let rate = y[self.omega0 + s.from] / s.ratio - y[self.omega0 + s.to];
+        (
+            y[self.theta0 + k] * s.stiffness_nmprad + rate * s.damping_nmsprad,
+            rate,
+        )
+    }
+
+    /// Creep force of wheel k [N] and its slip velocity [m/s].
+    #[inline]
+    pub fn wheel_force<S: Real>(&self, k: usize, y: &[S], v: S, site: WheelSite) -> (S, S) {
+        let w = &self.wheels[k];
+        let slip = y[self.omega0 + w.node] * w.radius_m - v;
+        let xw = site.x_m - w.offset_m;
+        let role = if w.leading {
+            AxleRole::Leading
+        } else {
+            AxleRole::Trailing
+        };
+        let factor = site.rail.factor(site.t, xw, role, site.track.curvature(xw));
+        let force = match &self.contact {
+            Some(c) => c.longitudinal(S::from(w.load_n), slip, v, factor),
+            None => S::zero(),
+        };
+        (force, slip)
+    }
+
+    /// Writes the network's derivatives into dy and returns the force on the train and the
+    /// powers. Allocates nothing: the node accumulators are the node slots of dy.
+    #[inline]
+    pub fn rhs<S: Real>(&self, y: &[S], v: S, site: WheelSite, dy: &mut [S]) -> NetworkPowers<S> {
+        let n = self.nodes.len();
+        for d in &mut dy[self.omega0..self.omega0 + n] {
+            *d = S::zero();
+        }
+        let mut p = NetworkPowers {
+            traction_force: S::zero(),
+            motor: S::zero(),
+            damping: S::zero(),
+            contact: S::zero(),
+        };
+        for (k, s) in self.springs.iter().enumerate() {
+            let (torque, rate) = self.spring_torque(k, y);
+            dy[self.theta0 + k] = rate;
+            dy[self.omega0 + s.from] -= torque / s.ratio;
+            dy[self.omega0 + s.to] += torque;
+            p.damping += rate * rate * s.damping_nmsprad;
+        }
+        for (k, w) in self.wheels.iter().enumerate() {
+            let (f, slip) = self.wheel_force(k, y, v, site);
+            dy[self.omega0 + w.node] -= f * w.radius_m;
+            p.traction_force += f;
+            p.contact += f * slip;
+        }
+        for m in &self.motors {
+            let torque = m.torque_nm * m.ratio;
+            dy[self.omega0 + m.node] += S::from(torque);
+            p.motor += y[self.omega0 + m.node] * torque;
+        }
+        for (k, node) in self.nodes.iter().enumerate() {
+            dy[self.omega0 + k] = dy[self.omega0 + k] / node.inertia_kgm2;
+        }
+        p
+    }
+
+    /// Kinetic energy of the nodes and elastic energy of the springs [J].
+    pub fn energies(&self, y: &[f64]) -> (f64, f64) {
+        let kin = self
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(k, n)| 0.5 * n.inertia_kgm2 * y[self.omega0 + k].powi(2))
+            .sum();
+        let ela = self
+            .springs
+            .iter()
+            .enumerate()
+            .map(|(k, s)| 0.5 * s.stiffness_nmprad * y[self.theta0 + k].powi(2))
+            .sum();
+        (kin, ela)
+    }
+}

@@ -1,0 +1,182 @@
+//! Drive networks: closed-form frequencies, energy conservation, the exact Jacobian against
+//! finite differences, and SD1's steady state and modal structure.
+
+use locodyn::analysis::modes::{self, at_initial_steady_state};
+use locodyn::scenario::{self, Override, Scenario};
+use locodyn::sim::{self, Inputs, System};
+
+fn load(text: &str, set: &[&str]) -> Scenario {
+    let o = set.iter().map(|s| Override::parse(s).unwrap()).collect();
+    match scenario::load("m.toml", text, o) {
+        Ok((s, _)) => s,
+        Err(e) => panic!("{e:?}"),
+    }
+}
+
+fn sd1_open() -> Scenario {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/sd1_open.toml"
+    ))
+    .unwrap();
+    load(&text, &[])
+}
+
+const CHAIN: &str = r#"
+[vehicles.v]
+mass = "10 t"
+length = "10 m"
+[train]
+consist = ["v"]
+initial_speed = "10 m/s"
+[drives.d]
+nodes = [
+  { name = "a", inertia = "10 kg*m^2" },
+  { name = "b", inertia = "30 kg*m^2" },
+  { name = "c", inertia = "20 kg*m^2" },
+]
+springs = [
+  { name = "ab", from = "a", to = "b", stiffness = "1e5 N*m/rad" },
+  { name = "bc", from = "b", to = "c", stiffness = "3e5 N*m/rad" },
+]
+motors = [{ name = "m", node = "a", torque = "200 N*m" }]
+[solver]
+rtol = 1e-11
+atol = 1e-13
+[stop]
+time = "20 s"
+"#;
+
+fn free_chain_modes(text: &str) -> modes::Modes {
+    let sc = load(text, &[]);
+    let system = System::new(&sc);
+    let y = system.initial_state(0.0, 10.0);
+    modes::modes(&system, &y, &Inputs::default())
+}
+
+#[test]
+fn two_inertia_chain_frequency_is_the_closed_form() {
+    let text = CHAIN
+        .replace("  { name = \"c\", inertia = \"20 kg*m^2\" },\n", "")
+        .replace(
+            "  { name = \"bc\", from = \"b\", to = \"c\", stiffness = \"3e5 N*m/rad\" },\n",
+            "",
+        );
+    let m = free_chain_modes(&text);
+    assert_eq!(m.modes.len(), 1, "{m:?}");
+    let w = (1e5f64 * (1.0 / 10.0 + 1.0 / 30.0)).sqrt();
+    assert!((m.modes[0].frequency_hz - w / (2.0 * std::f64::consts::PI)).abs() < 1e-9 * w);
+    assert!(m.modes[0].damping_ratio.abs() < 1e-12);
+    assert!(
+        m.real_modes.is_empty(),
+        "the rigid rotation is neutral: {:?}",
+        m.real_modes
+    );
+}
+
+#[test]
+fn three_inertia_chain_frequencies_are_the_roots_of_the_characteristic_polynomial() {
+    let m = free_chain_modes(CHAIN);
+    assert_eq!(m.modes.len(), 2);
+    let (j1, j2, j3, k1, k2): (f64, f64, f64, f64, f64) = (10.0, 30.0, 20.0, 1e5, 3e5);
+    // ω⁴ − ω² (k1/J1 + k1/J2 + k2/J2 + k2/J3) + k1 k2 (J1 + J2 + J3)/(J1 J2 J3) = 0
+    let b = k1 / j1 + k1 / j2 + k2 / j2 + k2 / j3;
+    let c = k1 * k2 * (j1 + j2 + j3) / (j1 * j2 * j3);
+    let d = (b * b - 4.0 * c).sqrt();
+    let w = [((b - d) / 2.0).sqrt(), ((b + d) / 2.0).sqrt()];
+    for (mode, w) in m.modes.iter().zip(w) {
+        let f = w / (2.0 * std::f64::consts::PI);
+        assert!(
+            (mode.frequency_hz - f).abs() < 1e-9 * f,
+            "{} vs {f}",
+            mode.frequency_hz
+        );
+    }
+}
+
+/// No damping, no contact: the motor's work goes into kinetic and elastic energy, to the
+/// integration tolerance, over about 150 periods of the faster mode (29 Hz).
+#[test]
+fn an_undamped_network_conserves_energy() {
+    let sc = load(
+        CHAIN,
+        &["stop.time=5 s", "solver.rtol=1e-10", "solver.atol=1e-12"],
+    );
+    let r = sim::run(&sc, &mut |_| {}).unwrap();
+    let l = &r.ledger;
+    assert!(l.motor_work_j > 0.0 && l.elastic_energy_change_j.abs() > 0.0);
+    assert_eq!(l.damper_dissipation_j, 0.0);
+    assert!(l.balance_rel_error < 1e-8, "{l:?}");
+}
+
+/// The dual-number Jacobian against central differences of the full SD1 model.
+#[test]
+fn linearisation_matches_finite_differences() {
+    let sc = sd1_open();
+    let (system, y, _) = at_initial_steady_state(&sc).unwrap();
+    let keep = modes::dynamic_states(&system);
+    let jac = modes::jacobian(&system, &y, &Inputs::default(), &keep);
+    let n = system.len();
+    let mut fp = vec![0.0; n];
+    let mut fm = vec![0.0; n];
+    for (col, &j) in keep.iter().enumerate() {
+        let h = 1e-6 * y[j].abs().max(1e-4);
+        let (mut yp, mut ym) = (y.clone(), y.clone());
+        yp[j] += h;
+        ym[j] -= h;
+        system.rhs(0.0, &yp, &Inputs::default(), &mut fp);
+        system.rhs(0.0, &ym, &Inputs::default(), &mut fm);
+        for (row, &i) in keep.iter().enumerate() {
+            let fd = (fp[i] - fm[i]) / (2.0 * h);
+            let ex = jac[(row, col)];
+            assert!(
+                (fd - ex).abs() <= 1e-5 * ex.abs().max(1.0),
+                "J[{i}][{j}]: {ex} vs {fd}"
+            );
+        }
+    }
+}
+
+/// SD1: the steady start is a fixed point (the twists carry r F_res and r F_res/2) and the
+/// linearised drive has four oscillatory modes and one real creep mode.
+#[test]
+fn sd1_steady_state_and_modal_structure() {
+    let sc = sd1_open();
+    let (system, y, m) = at_initial_steady_state(&sc).unwrap();
+    let mut dy = vec![0.0; system.len()];
+    system.rhs(0.0, &y, &Inputs::default(), &mut dy);
+    for &i in &modes::dynamic_states(&system) {
+        assert!(
+            dy[i].abs() < 1e-7 * system.nominal()[i].max(1.0),
+            "{}: {}",
+            system.state_names()[i],
+            dy[i]
+        );
+    }
+    let net = &system.networks[0];
+    let r_fres = 0.625 * 52000.0;
+    for (k, want) in [(0, r_fres), (1, r_fres), (2, r_fres), (3, r_fres / 2.0)] {
+        let (torque, _) = net.spring_torque(k, &y);
+        assert!(
+            (torque - want).abs() < 1e-4 * want,
+            "spring {k}: {torque} vs {want}"
+        );
+    }
+    assert_eq!(m.modes.len(), 4, "{m:?}");
+    assert_eq!(m.real_modes.len(), 1, "{m:?}");
+    assert!(m.real_modes[0].eigenvalue < 0.0);
+    assert!(m.modes.iter().all(|x| x.damping_ratio > 0.0));
+    // The run stays steady before the adhesion drop.
+    let r = sim::run(&sc, &mut |_| {}).unwrap();
+    let v = r.series.column("v_mps").unwrap();
+    let t = r.series.column("t_s").unwrap();
+    for (ti, vi) in t.iter().zip(v) {
+        if *ti < 2.0 {
+            assert!((vi - 50.0 / 3.0).abs() < 1e-7, "t = {ti}: {vi}");
+        }
+    }
+    // ... and runs away after it: the open variant of SD1.
+    let w2 = r.series.column("wheel2_omega_radps").unwrap();
+    assert!(w2.last().unwrap() * 0.625 - v.last().unwrap() > 10.0);
+    assert!(r.ledger.balance_rel_error < 1e-6, "{:?}", r.ledger);
+}
