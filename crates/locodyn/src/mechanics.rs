@@ -59,7 +59,7 @@ pub struct Motor {
     pub name: String,
     pub node: usize,
     pub ratio: f64,
-    /// Torque at the motor shaft [N m] (held constant; controllers arrive with the control issue).
+    /// Torque demand at the motor shaft [N m]; a wheel-slip controller modulates it.
     pub torque_nm: f64,
 }
 
@@ -76,6 +76,8 @@ pub struct Network {
     pub omega0: usize,
     /// Index of the first twist; spring k is at theta0 + k.
     pub theta0: usize,
+    /// Global index of this network's first motor in the inputs' torque commands.
+    pub motor0: usize,
 }
 
 /// Where and when the wheels run: time, the train's front position, the rail condition and
@@ -135,7 +137,14 @@ impl Network {
     /// Writes the network's derivatives into dy and returns the force on the train and the
     /// powers. Allocates nothing: the node accumulators are the node slots of dy.
     #[inline]
-    pub fn rhs<S: Real>(&self, y: &[S], v: S, site: WheelSite, dy: &mut [S]) -> NetworkPowers<S> {
+    pub fn rhs<S: Real>(
+        &self,
+        y: &[S],
+        v: S,
+        site: WheelSite,
+        motor_torques_nm: &[f64],
+        dy: &mut [S],
+    ) -> NetworkPowers<S> {
         let n = self.nodes.len();
         for d in &mut dy[self.omega0..self.omega0 + n] {
             *d = S::zero();
@@ -159,8 +168,8 @@ impl Network {
             p.traction_force += f;
             p.contact += f * slip;
         }
-        for m in &self.motors {
-            let torque = m.torque_nm * m.ratio;
+        for (j, m) in self.motors.iter().enumerate() {
+            let torque = motor_torques_nm[self.motor0 + j] * m.ratio;
             dy[self.omega0 + m.node] += S::from(torque);
             p.motor += y[self.omega0 + m.node] * torque;
         }

@@ -3,7 +3,7 @@
 
 use locodyn::analysis::modes::{self, at_initial_steady_state};
 use locodyn::scenario::{self, Override, Scenario};
-use locodyn::sim::{self, Inputs, System};
+use locodyn::sim::{self, System};
 
 fn load(text: &str, set: &[&str]) -> Scenario {
     let o = set.iter().map(|s| Override::parse(s).unwrap()).collect();
@@ -51,7 +51,7 @@ fn free_chain_modes(text: &str) -> modes::Modes {
     let sc = load(text, &[]);
     let system = System::new(&sc);
     let y = system.initial_state(0.0, 10.0);
-    modes::modes(&system, &y, &Inputs::default())
+    modes::modes(&system, &y, &system.default_inputs())
 }
 
 #[test]
@@ -115,7 +115,7 @@ fn linearisation_matches_finite_differences() {
     let sc = sd1_open();
     let (system, y, _) = at_initial_steady_state(&sc).unwrap();
     let keep = modes::dynamic_states(&system);
-    let jac = modes::jacobian(&system, &y, &Inputs::default(), &keep);
+    let jac = modes::jacobian(&system, &y, &system.default_inputs(), &keep);
     let n = system.len();
     let mut fp = vec![0.0; n];
     let mut fm = vec![0.0; n];
@@ -124,8 +124,8 @@ fn linearisation_matches_finite_differences() {
         let (mut yp, mut ym) = (y.clone(), y.clone());
         yp[j] += h;
         ym[j] -= h;
-        system.rhs(0.0, &yp, &Inputs::default(), &mut fp);
-        system.rhs(0.0, &ym, &Inputs::default(), &mut fm);
+        system.rhs(0.0, &yp, &system.default_inputs(), &mut fp);
+        system.rhs(0.0, &ym, &system.default_inputs(), &mut fm);
         for (row, &i) in keep.iter().enumerate() {
             let fd = (fp[i] - fm[i]) / (2.0 * h);
             let ex = jac[(row, col)];
@@ -144,7 +144,7 @@ fn sd1_steady_state_and_modal_structure() {
     let sc = sd1_open();
     let (system, y, m) = at_initial_steady_state(&sc).unwrap();
     let mut dy = vec![0.0; system.len()];
-    system.rhs(0.0, &y, &Inputs::default(), &mut dy);
+    system.rhs(0.0, &y, &system.default_inputs(), &mut dy);
     for &i in &modes::dynamic_states(&system) {
         assert!(
             dy[i].abs() < 1e-7 * system.nominal()[i].max(1.0),
@@ -179,4 +179,62 @@ fn sd1_steady_state_and_modal_structure() {
     let w2 = r.series.column("wheel2_omega_radps").unwrap();
     assert!(w2.last().unwrap() * 0.625 - v.last().unwrap() > 10.0);
     assert!(r.ledger.balance_rel_error < 1e-6, "{:?}", r.ledger);
+}
+
+fn sd1_variant(name: &str) -> Scenario {
+    let path = format!(
+        "{}/../../benchmarks/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    load(&std::fs::read_to_string(path).unwrap(), &[])
+}
+
+fn max_slip(r: &sim::RunResult) -> f64 {
+    let v = r.series.column("v_mps").unwrap();
+    let w = r.series.column("wheel2_omega_radps").unwrap();
+    v.iter()
+        .zip(w)
+        .map(|(v, w)| w * 0.625 - v)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Closed-loop SD1: one slip episode starting at the adhesion drop, re-adhesion after the
+/// adhesion returns at 4 s (slip back below 0.1 m/s, the force back near F_res), a larger r_d
+/// gives a lower maximum slip (seed 002), and the energy ledger closes with the controller
+/// acting.
+#[test]
+fn closed_loop_sd1_readheres_and_larger_reduction_slopes_slip_less() {
+    let r10 = sim::run(&sd1_variant("sd1"), &mut |_| {}).unwrap();
+    let r40 = sim::run(&sd1_variant("sd1_rd40000"), &mut |_| {}).unwrap();
+    let r2 = sim::run(&sd1_variant("sd1_rd2000"), &mut |_| {}).unwrap();
+    for r in [&r10, &r40, &r2] {
+        assert!(r.ledger.balance_rel_error < 1e-6, "{:?}", r.ledger);
+        let episodes: Vec<f64> = r
+            .transitions
+            .iter()
+            .filter(|t| t.from == "NORMAL" && t.to == "REDUCE")
+            .map(|t| t.time_s)
+            .collect();
+        assert!(
+            !episodes.is_empty() && episodes[0] > 2.0 && episodes[0] < 2.1,
+            "{episodes:?}"
+        );
+    }
+    // Re-adhesion at r_d = 10 000: back at the steady creep of t = 0 and at F_res.
+    let t = r10.series.column("t_s").unwrap();
+    let v = r10.series.column("v_mps").unwrap();
+    let w = r10.series.column("wheel2_omega_radps").unwrap();
+    let f1 = r10.series.column("contact1_force_n").unwrap();
+    let f2 = r10.series.column("contact2_force_n").unwrap();
+    let last = t.len() - 1;
+    let steady_slip = w[0] * 0.625 - v[0];
+    assert!(((w[last] * 0.625 - v[last]) - steady_slip).abs() < 0.02 * steady_slip);
+    assert!(
+        ((f1[last] + f2[last]) - 52_000.0).abs() < 2_000.0,
+        "{}",
+        f1[last] + f2[last]
+    );
+    assert_eq!(r10.transitions.last().unwrap().to, "NORMAL");
+    let (s2, s10, s40) = (max_slip(&r2), max_slip(&r10), max_slip(&r40));
+    assert!(s2 > s10 && s10 > s40, "{s2} {s10} {s40}");
 }

@@ -149,6 +149,6 @@ pub fn at_initial_steady_state(
         SteadyUnknown::Nothing
     };
     let st = steady::solve(&system, &y0, unknown).map_err(|e| format!("operating point: {e}"))?;
-    let m = modes(&system, &st.state, &Inputs::default());
+    let m = modes(&system, &st.state, &system.default_inputs());
     Ok((system, st.state, m))
 }

@@ -1640,39 +1640,271 @@ fn lower_driver(l: &mut Lower, raw: &RawDriver) -> Option<Driver> {
     })
 }
 
+/// Torque rate [N m/s].
+const TORQUE_RATE: Expect = Expect {
+    dim: Dim::new(2, 1, -3, 0, 0),
+    si_unit: "N*m/s",
+    what: "torque rate",
+};
+
 fn lower_controllers(
     l: &mut Lower,
     raw: &BTreeMap<String, RawController>,
+    drives: &[DriveSpec],
 ) -> Option<Vec<ControllerSpec>> {
     let mut out = Vec::new();
     let mut ok = true;
     for (name, c) in raw {
         let f = |k: &str| format!("controllers.{name}.{k}");
-        // The only controller type so far.
-        if l.choice(&c.kind, &f("type"), &[("speed", ())]).is_none() {
+        let Some(kind) = l.choice(
+            &c.kind,
+            &f("type"),
+            &[("speed", 0), ("combined_correction", 1)],
+        ) else {
             ok = false;
             continue;
-        }
+        };
         let period = l.positive(&c.sample_period, Expect::TIME, &f("sample_period"), false);
         let at = c.kind.span();
-        let target = l.required(
-            &c.target_speed,
-            Expect::SPEED,
-            &f("target_speed"),
-            at.clone(),
-        );
-        let kp = l.opt_positive(&c.gain_p, GAIN_P, &f("gain_p"), 0.5, true);
-        let ki = l.opt_positive(&c.gain_i, GAIN_I, &f("gain_i"), 0.02, true);
-        match (period, target, kp, ki) {
-            (Some(p), Some(t), Some(kp), Some(ki)) => {
-                out.push(ControllerSpec::Speed(SpeedControllerSpec {
-                    name: name.clone(),
-                    sample_period_s: p,
-                    target_speed_mps: t,
-                    gain_p_spm: kp,
-                    gain_i_pm: ki,
-                }))
+        let speed_keys: [(&str, bool); 3] = [
+            ("target_speed", c.target_speed.is_some()),
+            ("gain_p", c.gain_p.is_some()),
+            ("gain_i", c.gain_i.is_some()),
+        ];
+        let slip_keys: [(&str, bool); 11] = [
+            ("motor", c.motor.is_some()),
+            ("speed_node", c.speed_node.is_some()),
+            ("radius", c.radius.is_some()),
+            ("reference", c.reference.is_some()),
+            ("demand", c.demand.is_some()),
+            ("acceleration_threshold", c.acceleration_threshold.is_some()),
+            ("slip_threshold", c.slip_threshold.is_some()),
+            ("filter_time", c.filter_time.is_some()),
+            ("reduction_rate", c.reduction_rate.is_some()),
+            ("hold_time", c.hold_time.is_some()),
+            ("recovery_rates", c.recovery_rates.is_some()),
+        ];
+        let (foreign, kind_name): (&[(&str, bool)], &str) = if kind == 0 {
+            (&slip_keys, "speed")
+        } else {
+            (&speed_keys, "combined_correction")
+        };
+        for (k, present) in foreign {
+            if *present {
+                l.err(
+                    at.clone(),
+                    format!("`{}` is not used by a {kind_name} controller", f(k)),
+                    None,
+                );
+                ok = false;
             }
+        }
+        if kind == 0 {
+            let target = l.required(
+                &c.target_speed,
+                Expect::SPEED,
+                &f("target_speed"),
+                at.clone(),
+            );
+            let kp = l.opt_positive(&c.gain_p, GAIN_P, &f("gain_p"), 0.5, true);
+            let ki = l.opt_positive(&c.gain_i, GAIN_I, &f("gain_i"), 0.02, true);
+            match (period, target, kp, ki) {
+                (Some(p), Some(t), Some(kp), Some(ki)) => {
+                    out.push(ControllerSpec::Speed(SpeedControllerSpec {
+                        name: name.clone(),
+                        sample_period_s: p,
+                        target_speed_mps: t,
+                        gain_p_spm: kp,
+                        gain_i_pm: ki,
+                    }))
+                }
+                _ => ok = false,
+            }
+            continue;
+        }
+        // combined_correction: names must exist in the drives.
+        let motors: Vec<&str> = drives
+            .iter()
+            .flat_map(|d| d.motors.iter().map(|m| m.name.as_str()))
+            .collect();
+        let nodes: Vec<&str> = drives
+            .iter()
+            .flat_map(|d| d.nodes.iter().map(|n| n.name.as_str()))
+            .collect();
+        let wheels: Vec<&str> = drives
+            .iter()
+            .flat_map(|d| d.wheels.iter().map(|w| w.name.as_str()))
+            .collect();
+        let name_of = |l: &mut Lower,
+                       s: &Option<SStr>,
+                       key: &str,
+                       list: &[&str],
+                       what: &str|
+         -> Option<String> {
+            let Some(s) = s else {
+                l.err(
+                    at.clone(),
+                    format!("missing `{}` (the {what} it works on)", f(key)),
+                    None,
+                );
+                return None;
+            };
+            let n = s.get().trim();
+            if list.contains(&n) {
+                Some(n.to_string())
+            } else {
+                let help =
+                    nearest(n, list.iter().copied(), 2).map(|x| format!("did you mean `{x}`?"));
+                l.err(
+                    s.span(),
+                    format!("`{}`: no {what} `{n}` in the drives", f(key)),
+                    help,
+                );
+                None
+            }
+        };
+        let motor = name_of(l, &c.motor, "motor", &motors, "motor");
+        let node = name_of(l, &c.speed_node, "speed_node", &nodes, "node");
+        let radius = l.required(&c.radius, Expect::LENGTH, &f("radius"), at.clone());
+        let reference = match &c.reference {
+            None => Some(SlipReference::Ground),
+            Some(r) => match r.get() {
+                RawReference::Ground(g) if g.trim() == "ground" => Some(SlipReference::Ground),
+                RawReference::Ground(g) => {
+                    l.err(
+                        r.span(),
+                        format!(
+                            "`{}` = \"{g}\": write \"ground\" or a list of wheel names",
+                            f("reference")
+                        ),
+                        None,
+                    );
+                    None
+                }
+                RawReference::Wheels(list) => {
+                    let missing: Vec<&String> = list
+                        .iter()
+                        .filter(|w| !wheels.contains(&w.trim()))
+                        .collect();
+                    if list.is_empty() || !missing.is_empty() {
+                        l.err(
+                            r.span(),
+                            format!(
+                                "`{}`: unknown wheels {missing:?}; wheels: {}",
+                                f("reference"),
+                                wheels.join(", ")
+                            ),
+                            None,
+                        );
+                        None
+                    } else {
+                        Some(SlipReference::MinWheel(
+                            list.iter().map(|w| w.trim().to_string()).collect(),
+                        ))
+                    }
+                }
+            },
+        };
+        let demand = match &c.demand {
+            Some(q) => l.positive(q, Expect::TORQUE, &f("demand"), true).map(Some),
+            None => Some(None),
+        };
+        let a_t = l.opt_positive(
+            &c.acceleration_threshold,
+            Expect::ACCELERATION,
+            &f("acceleration_threshold"),
+            0.5,
+            false,
+        );
+        let v_st = l.opt_positive(
+            &c.slip_threshold,
+            Expect::SPEED,
+            &f("slip_threshold"),
+            1.0,
+            false,
+        );
+        let tau = l.opt_positive(&c.filter_time, Expect::TIME, &f("filter_time"), 0.01, true);
+        let r_d = l.opt_positive(
+            &c.reduction_rate,
+            TORQUE_RATE,
+            &f("reduction_rate"),
+            10_000.0,
+            false,
+        );
+        let hold = l.opt_positive(&c.hold_time, Expect::TIME, &f("hold_time"), 0.1, false);
+        let rates = match &c.recovery_rates {
+            None => Some([3000.0, 1500.0, 600.0]),
+            Some(list) => {
+                let v: Option<Vec<f64>> = list
+                    .get()
+                    .iter()
+                    .enumerate()
+                    .map(|(k, q)| {
+                        l.positive(q, TORQUE_RATE, &f(&format!("recovery_rates[{k}]")), false)
+                    })
+                    .collect();
+                match v {
+                    Some(v) if v.len() == 3 => Some([v[0], v[1], v[2]]),
+                    Some(_) => {
+                        l.err(
+                            list.span(),
+                            format!(
+                                "`{}` takes three rates (to 80, 95 and 100 %)",
+                                f("recovery_rates")
+                            ),
+                            None,
+                        );
+                        None
+                    }
+                    None => None,
+                }
+            }
+        };
+        if let (Some(p), Some(h)) = (period, hold) {
+            let n = h / p;
+            if (n - n.round()).abs() > 1e-6 * n.max(1.0) {
+                l.err(
+                    c.hold_time.as_ref().map_or(at.clone(), |q| q.0.span()),
+                    format!(
+                        "`{}` must be a whole number of sample periods",
+                        f("hold_time")
+                    ),
+                    None,
+                );
+                ok = false;
+            }
+        }
+        match (
+            period, motor, node, radius, reference, demand, a_t, v_st, tau, r_d, hold, rates,
+        ) {
+            (
+                Some(p),
+                Some(motor),
+                Some(speed_node),
+                Some(radius_m),
+                Some(reference),
+                Some(demand_nm),
+                Some(a_t),
+                Some(v_st),
+                Some(tau),
+                Some(r_d),
+                Some(hold),
+                Some(rates),
+            ) => out.push(ControllerSpec::Slip(SlipControllerDef {
+                name: name.clone(),
+                sample_period_s: p,
+                motor,
+                speed_node,
+                radius_m,
+                reference,
+                demand_nm,
+                acceleration_threshold_mps2: a_t,
+                slip_threshold_mps: v_st,
+                filter_time_s: tau,
+                reduction_rate_nmps: r_d,
+                hold_time_s: hold,
+                recovery_rates_nmps: rates,
+            })),
             _ => ok = false,
         }
     }
@@ -1766,7 +1998,7 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
         _ => None,
     };
     let driver = lower_driver(l, &raw.driver);
-    let controllers = lower_controllers(l, &raw.controllers);
+    let controllers = lower_controllers(l, &raw.controllers, drives.as_deref().unwrap_or(&[]));
     let solver = lower_solver(l, &raw.solver);
     let stop_time = l.positive(&raw.stop.time, Expect::TIME, "stop.time", false);
     let stop_distance = match &raw.stop.distance {

@@ -93,16 +93,46 @@ pub struct SpeedControllerSpec {
     pub gain_i_pm: f64,
 }
 
+/// The reference speed of a wheel-slip controller.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SlipReference {
+    /// The vehicle's ground speed (a radar or a trailing axle; SD1).
+    Ground,
+    /// The smallest circumferential speed of the named wheels (seed 002).
+    MinWheel(Vec<String>),
+}
+
+/// A combined-correction wheel-slip controller, by the names of what it measures and drives.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SlipControllerDef {
+    pub name: String,
+    pub sample_period_s: f64,
+    pub motor: String,
+    pub speed_node: String,
+    pub radius_m: f64,
+    pub reference: SlipReference,
+    /// Torque demand [N m]; `None`: the motor's torque.
+    pub demand_nm: Option<f64>,
+    pub acceleration_threshold_mps2: f64,
+    pub slip_threshold_mps: f64,
+    pub filter_time_s: f64,
+    pub reduction_rate_nmps: f64,
+    pub hold_time_s: f64,
+    pub recovery_rates_nmps: [f64; 3],
+}
+
 /// A discrete controller of the scenario.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ControllerSpec {
     Speed(SpeedControllerSpec),
+    Slip(SlipControllerDef),
 }
 
 impl ControllerSpec {
     pub fn name(&self) -> &str {
         match self {
             ControllerSpec::Speed(s) => &s.name,
+            ControllerSpec::Slip(s) => &s.name,
         }
     }
 }

@@ -435,7 +435,12 @@ pub struct RawDriver {
     pub throttle: Option<Sp<Vec<RawSchedulePoint>>>,
 }
 
-/// A discrete controller, `type = "speed"`: sampled PI cruise control that limits the throttle.
+/// A discrete controller. `type = "speed"`: sampled PI cruise control that limits the throttle
+/// (`target_speed`, `gain_p`, `gain_i`). `type = "combined_correction"`: the wheel-slip
+/// controller of seed 002 and SD1 (`motor`, `speed_node`, `radius`, `reference` = "ground" or
+/// a list of wheel names for the smallest circumferential speed, `demand`,
+/// `acceleration_threshold`, `slip_threshold`, `filter_time`, `reduction_rate`, `hold_time`,
+/// `recovery_rates`; defaults: seed-002 Table 1 and SD1).
 #[derive(Clone, Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawController {
@@ -447,6 +452,25 @@ pub struct RawController {
     pub gain_p: Option<Q>,
     /// Throttle per integrated speed error, e.g. "0.05 1/m".
     pub gain_i: Option<Q>,
+    pub motor: Option<SStr>,
+    pub speed_node: Option<SStr>,
+    pub radius: Option<Q>,
+    pub reference: Option<Sp<RawReference>>,
+    pub demand: Option<Q>,
+    pub acceleration_threshold: Option<Q>,
+    pub slip_threshold: Option<Q>,
+    pub filter_time: Option<Q>,
+    pub reduction_rate: Option<Q>,
+    pub hold_time: Option<Q>,
+    pub recovery_rates: Option<Sp<Vec<Q>>>,
+}
+
+/// "ground", or the names of the wheels whose smallest circumferential speed is the reference.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum RawReference {
+    Ground(String),
+    Wheels(Vec<String>),
 }
 
 /// The integrator.

@@ -17,11 +17,15 @@ use diffsol::{
 };
 use num_dual::Dual64;
 
-use super::controller::{Measurements, SpeedController, Transition};
+use super::controller::{
+    Measurements, SlipController, SlipControllerSpec, SlipMeasurement, SpeedController, Transition,
+};
 use super::ledger::EnergyLedger;
 use super::steady::{self, SteadyUnknown};
 use super::system::{Inputs, System, V, X};
-use crate::scenario::{ControllerSpec, Initialisation, Located, Scenario, SolverMethod};
+use crate::scenario::{
+    ControllerSpec, Initialisation, Located, Scenario, SlipReference, SolverMethod,
+};
 
 type M = NalgebraMat<f64>;
 type LS = NalgebraLU<f64>;
@@ -131,41 +135,110 @@ impl std::error::Error for SetupError {}
 /// The discrete controllers of a run.
 struct Controllers {
     speed: Vec<SpeedController>,
-    /// Next sample index of each controller.
+    slip: Vec<SlipController>,
+    /// Next sample index of each controller, speed controllers first.
     next: Vec<u64>,
+    /// The inputs without controllers (the motors' demands).
+    base: Inputs,
 }
 
 impl Controllers {
-    fn new(specs: &[ControllerSpec]) -> Controllers {
-        let speed: Vec<SpeedController> = specs
-            .iter()
-            .map(|s| match s {
-                ControllerSpec::Speed(s) => SpeedController::new(s.clone()),
-            })
-            .collect();
-        Controllers {
-            next: vec![0; speed.len()],
-            speed,
+    fn new(specs: &[ControllerSpec], system: &System) -> Result<Controllers, SetupError> {
+        let mut speed = Vec::new();
+        let mut slip = Vec::new();
+        let base = system.default_inputs();
+        for s in specs {
+            match s {
+                ControllerSpec::Speed(s) => speed.push(SpeedController::new(s.clone())),
+                ControllerSpec::Slip(d) => {
+                    let missing =
+                        |what: &str| SetupError(format!("controller `{}`: no {what}", d.name));
+                    let motor = system
+                        .motor_index(&d.motor)
+                        .ok_or_else(|| missing("motor"))?;
+                    let speed_state = system
+                        .node_speed_index(&d.speed_node)
+                        .ok_or_else(|| missing("node"))?;
+                    let reference_wheels = match &d.reference {
+                        SlipReference::Ground => Vec::new(),
+                        SlipReference::MinWheel(names) => names
+                            .iter()
+                            .map(|w| system.wheel_speed(w).ok_or_else(|| missing("wheel")))
+                            .collect::<Result<_, _>>()?,
+                    };
+                    slip.push(SlipController::new(SlipControllerSpec {
+                        name: d.name.clone(),
+                        sample_period_s: d.sample_period_s,
+                        motor,
+                        speed_state,
+                        radius_m: d.radius_m,
+                        reference_wheels,
+                        demand_nm: d.demand_nm.unwrap_or(base.motor_torque_nm[motor]),
+                        acceleration_threshold_mps2: d.acceleration_threshold_mps2,
+                        slip_threshold_mps: d.slip_threshold_mps,
+                        filter_time_s: d.filter_time_s,
+                        reduction_rate_nmps: d.reduction_rate_nmps,
+                        hold_samples: (d.hold_time_s / d.sample_period_s).round() as u64,
+                        recovery_rates_nmps: d.recovery_rates_nmps,
+                    }));
+                }
+            }
         }
+        Ok(Controllers {
+            next: vec![0; speed.len() + slip.len()],
+            speed,
+            slip,
+            base,
+        })
+    }
+
+    fn periods(&self) -> impl Iterator<Item = f64> + '_ {
+        self.speed
+            .iter()
+            .map(|c| c.spec.sample_period_s)
+            .chain(self.slip.iter().map(|c| c.spec.sample_period_s))
     }
 
     fn next_sample_time(&self) -> f64 {
-        self.speed
-            .iter()
+        self.periods()
             .zip(&self.next)
-            .map(|(c, &k)| k as f64 * c.spec.sample_period_s)
+            .map(|(p, &k)| k as f64 * p)
             .fold(f64::INFINITY, f64::min)
     }
 
     /// Runs every controller whose sample instant is `t`; returns whether any ran.
     fn sample_due(&mut self, t: f64, y: &[f64], log: &mut Vec<Transition>) -> bool {
         let mut any = false;
+        let due = |k: u64, p: f64| {
+            let tk = k as f64 * p;
+            ((tk - t).abs() <= 1e-9 * t.abs().max(1.0)).then_some(tk)
+        };
+        let ns = self.speed.len();
         for (c, k) in self.speed.iter_mut().zip(self.next.iter_mut()) {
-            let tk = *k as f64 * c.spec.sample_period_s;
-            if (tk - t).abs() <= 1e-9 * t.abs().max(1.0) {
+            if let Some(tk) = due(*k, c.spec.sample_period_s) {
                 if let Some(tr) = c.sample(tk, Measurements { speed_mps: y[V] }) {
                     log.push(tr);
                 }
+                *k += 1;
+                any = true;
+            }
+        }
+        for (c, k) in self.slip.iter_mut().zip(self.next[ns..].iter_mut()) {
+            if let Some(tk) = due(*k, c.spec.sample_period_s) {
+                let reference = if c.spec.reference_wheels.is_empty() {
+                    y[V]
+                } else {
+                    c.spec
+                        .reference_wheels
+                        .iter()
+                        .map(|&(i, r)| y[i] * r)
+                        .fold(f64::INFINITY, f64::min)
+                };
+                let m = SlipMeasurement {
+                    circumferential_speed_mps: y[c.spec.speed_state] * c.spec.radius_m,
+                    reference_speed_mps: reference,
+                };
+                c.sample(tk, m, log);
                 *k += 1;
                 any = true;
             }
@@ -174,21 +247,28 @@ impl Controllers {
     }
 
     fn inputs(&self) -> Inputs {
-        Inputs {
-            throttle_limit: self.speed.iter().map(|c| c.output()).fold(1.0, f64::min),
+        let mut inputs = self.base.clone();
+        inputs.throttle_limit = self.speed.iter().map(|c| c.output()).fold(1.0, f64::min);
+        for c in &self.slip {
+            inputs.motor_torque_nm[c.spec.motor] = c.torque_nm();
         }
+        inputs
     }
 
     fn signal_names(&self) -> Vec<String> {
-        self.speed
-            .iter()
-            .flat_map(|c| {
-                [
-                    format!("{}_throttle_limit", c.spec.name),
-                    format!("{}_state", c.spec.name),
-                ]
-            })
-            .collect()
+        let speed = self.speed.iter().flat_map(|c| {
+            [
+                format!("{}_throttle_limit", c.spec.name),
+                format!("{}_state", c.spec.name),
+            ]
+        });
+        let slip = self.slip.iter().flat_map(|c| {
+            [
+                format!("{}_torque_command_nm", c.spec.name),
+                format!("{}_state", c.spec.name),
+            ]
+        });
+        speed.chain(slip).collect()
     }
 
     fn signals(&self, out: &mut [f64]) {
@@ -196,6 +276,29 @@ impl Controllers {
             out[2 * i] = c.output();
             out[2 * i + 1] = c.state().code() as f64;
         }
+        let o = 2 * self.speed.len();
+        for (i, c) in self.slip.iter().enumerate() {
+            out[o + 2 * i] = c.torque_nm();
+            out[o + 2 * i + 1] = c.state().code() as f64;
+        }
+    }
+
+    fn state_names(&self) -> Vec<(String, Vec<&'static str>)> {
+        self.speed
+            .iter()
+            .map(|c| {
+                (
+                    c.spec.name.clone(),
+                    super::controller::SpeedState::NAMES.to_vec(),
+                )
+            })
+            .chain(self.slip.iter().map(|c| {
+                (
+                    c.spec.name.clone(),
+                    super::controller::SlipState::NAMES.to_vec(),
+                )
+            }))
+            .collect()
     }
 }
 
@@ -277,7 +380,7 @@ impl Recorder {
 pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, SetupError> {
     let system = System::new(sc);
     let n = system.len();
-    let mut controllers = Controllers::new(&sc.controllers);
+    let mut controllers = Controllers::new(&sc.controllers, &system)?;
 
     // Initial state.
     let mut y0 = system.initial_state(sc.train.initial_position_m, sc.train.initial_speed_mps);
@@ -314,7 +417,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
     let mut transitions = Vec::new();
     controllers.sample_due(0.0, &y0, &mut transitions);
 
-    let inputs = Cell::new(controllers.inputs());
+    let inputs = RefCell::new(controllers.inputs());
     let rhs_count = Cell::new(0u64);
     let jvp_count = Cell::new(0u64);
     let dual_y = RefCell::new(vec![Dual64::from(0.0); n]);
@@ -338,7 +441,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
         .rhs_implicit(
             |y: &[f64], _p: &[f64], t: f64, dy: &mut [f64]| {
                 rhs_count.set(rhs_count.get() + 1);
-                sys.rhs(t, y, &inputs.get(), dy);
+                sys.rhs(t, y, &inputs.borrow(), dy);
             },
             |y: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| {
                 jvp_count.set(jvp_count.get() + 1);
@@ -347,7 +450,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
                 for ((d, &a), &b) in yd.iter_mut().zip(y).zip(v) {
                     *d = Dual64::new(a, b);
                 }
-                sys.rhs(t, &yd, &inputs.get(), &mut dyd);
+                sys.rhs(t, &yd, &inputs.borrow(), &mut dyd);
                 for (o, d) in jv.iter_mut().zip(dyd.iter()) {
                     *o = d.eps;
                 }
@@ -434,16 +537,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
         ledger,
         stats,
         wall_time_s,
-        controller_states: controllers
-            .speed
-            .iter()
-            .map(|c| {
-                (
-                    c.spec.name.clone(),
-                    super::controller::SpeedState::NAMES.to_vec(),
-                )
-            })
-            .collect(),
+        controller_states: controllers.state_names(),
     })
 }
 
@@ -465,7 +559,7 @@ struct Loop<'a> {
     system: &'a System,
     stop_time: f64,
     time_bps: &'a [f64],
-    inputs: &'a Cell<Inputs>,
+    inputs: &'a RefCell<Inputs>,
     rhs_count: &'a Cell<u64>,
 }
 
@@ -579,11 +673,11 @@ impl Loop<'_> {
             // Events at t: controller samples (zero-order hold), then a restart of the solver.
             let y = solver.state().y.batch_as_slice(0).to_vec();
             controllers.sample_due(t, &y, log);
-            self.inputs.set(controllers.inputs());
+            *self.inputs.borrow_mut() = controllers.inputs();
             {
                 let st = solver.state_mut();
                 let mut dy = vec![0.0; n];
-                self.system.rhs(t, &y, &self.inputs.get(), &mut dy);
+                self.system.rhs(t, &y, &self.inputs.borrow(), &mut dy);
                 self.rhs_count.set(self.rhs_count.get() + 1);
                 st.dy.batch_as_mut_slice(0).copy_from_slice(&dy);
             }
@@ -664,7 +758,7 @@ impl Loop<'_> {
     /// The state changing fastest relative to its magnitude, to name in a failure.
     fn fastest_state(&self, t: f64, y: &[f64]) -> Option<String> {
         let mut dy = vec![0.0; y.len()];
-        self.system.rhs(t, y, &self.inputs.get(), &mut dy);
+        self.system.rhs(t, y, &self.inputs.borrow(), &mut dy);
         let nominal = self.system.nominal();
         dy.iter()
             .zip(nominal)

@@ -57,12 +57,13 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
         let inputs = match unknown {
             SteadyUnknown::Throttle => Inputs {
                 throttle_limit: z[n - 1],
+                ..system.default_inputs()
             },
             SteadyUnknown::Speed => {
                 y[V] = z[n - 1];
-                Inputs::default()
+                system.default_inputs()
             }
-            SteadyUnknown::Nothing => Inputs::default(),
+            SteadyUnknown::Nothing => system.default_inputs(),
         };
         system.rhs(0.0, &y, &inputs, &mut dy);
         for (k, &i) in free.iter().enumerate() {
@@ -150,7 +151,7 @@ fn finish(
                     }
                 ));
             }
-            if system.throttle(0.0, &Inputs::default()) < last {
+            if system.throttle(0.0, &system.default_inputs()) < last {
                 return Err(format!(
                     "holding the initial speed needs a throttle of {last:.4}, more than the driver's throttle at t = 0"
                 ));

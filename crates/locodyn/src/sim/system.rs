@@ -59,18 +59,12 @@ impl LedgerTerm {
 }
 
 /// Held inputs from the discrete controllers (zero-order hold between samples).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Inputs {
     /// Upper limit of the throttle set by the controllers (1 without a controller).
     pub throttle_limit: f64,
-}
-
-impl Default for Inputs {
-    fn default() -> Self {
-        Inputs {
-            throttle_limit: 1.0,
-        }
-    }
+    /// Torque command of every drive motor, in the order of the drives and their motors [N m].
+    pub motor_torque_nm: Vec<f64>,
 }
 
 #[derive(Clone, Debug)]
@@ -133,6 +127,7 @@ impl System {
             traction.push(TractionSlot { vehicle: i, state });
         }
         let mut networks = Vec::new();
+        let mut motor0 = 0;
         for d in &sc.drives {
             let omega0 = state_names.len();
             for n in &d.nodes {
@@ -152,7 +147,9 @@ impl System {
                 contact: sc.contact.clone(),
                 omega0,
                 theta0,
+                motor0,
             });
+            motor0 += d.motors.len();
         }
         let ledger_start = state_names.len();
         let energy_scale = 0.5 * train.effective_mass_kg * 10.0f64.powi(2);
@@ -183,6 +180,46 @@ impl System {
     /// Names of the states, for messages about numerical trouble.
     pub fn state_names(&self) -> &[String] {
         &self.state_names
+    }
+
+    /// The inputs without controllers: full throttle limit, the motors' scenario torques.
+    pub fn default_inputs(&self) -> Inputs {
+        Inputs {
+            throttle_limit: 1.0,
+            motor_torque_nm: self
+                .networks
+                .iter()
+                .flat_map(|n| n.motors.iter().map(|m| m.torque_nm))
+                .collect(),
+        }
+    }
+
+    /// The global index of each drive motor by name.
+    pub fn motor_index(&self, name: &str) -> Option<usize> {
+        self.networks
+            .iter()
+            .flat_map(|n| n.motors.iter())
+            .position(|m| m.name == name)
+    }
+
+    /// The node speed's state index and the radius of a wheel, by the wheel's name.
+    pub fn wheel_speed(&self, name: &str) -> Option<(usize, f64)> {
+        self.networks.iter().find_map(|n| {
+            n.wheels
+                .iter()
+                .find(|w| w.name == name)
+                .map(|w| (n.omega0 + w.node, w.radius_m))
+        })
+    }
+
+    /// The state index of a drive node's speed by name.
+    pub fn node_speed_index(&self, name: &str) -> Option<usize> {
+        self.networks.iter().find_map(|n| {
+            n.nodes
+                .iter()
+                .position(|node| node.name == name)
+                .map(|k| n.omega0 + k)
+        })
     }
 
     /// The weight w of state i in the energy ½ w y_i²: J of a node speed, k of a twist, the
@@ -373,7 +410,7 @@ impl System {
         let (mut f_wheels, mut motor, mut damping, mut contact) =
             (S::zero(), S::zero(), S::zero(), S::zero());
         for net in &self.networks {
-            let p = net.rhs(y, v, self.site(t, y[X].re()), dy);
+            let p = net.rhs(y, v, self.site(t, y[X].re()), &inputs.motor_torque_nm, dy);
             f_wheels += p.traction_force;
             motor += p.motor;
             damping += p.damping;
@@ -429,9 +466,10 @@ impl System {
                 out[k + 1] = slip;
                 k += 2;
             }
-            for m in &net.motors {
-                out[k] = m.torque_nm;
-                out[k + 1] = m.torque_nm;
+            for j in 0..net.motors.len() {
+                let torque = inputs.motor_torque_nm[net.motor0 + j];
+                out[k] = torque;
+                out[k + 1] = torque;
                 k += 2;
             }
         }
