@@ -184,24 +184,28 @@ fn the_schema_lists_the_top_level_sections() {
 
 #[test]
 fn every_shipped_scenario_is_valid() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios");
     let mut n = 0;
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
-            let text = std::fs::read_to_string(&path).unwrap();
-            assert!(
-                text.starts_with('#'),
-                "{} needs a comment header",
-                path.display()
-            );
-            if let Err(e) = scenario::load(&path.display().to_string(), &text, vec![]) {
-                panic!("{}: {e:?}", path.display());
+    for dir in [
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios"),
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../benchmarks"),
+    ] {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let text = std::fs::read_to_string(&path).unwrap();
+                assert!(
+                    text.starts_with('#'),
+                    "{} needs a comment header",
+                    path.display()
+                );
+                if let Err(e) = scenario::load(&path.display().to_string(), &text, vec![]) {
+                    panic!("{}: {e:?}", path.display());
+                }
+                n += 1;
             }
-            n += 1;
         }
     }
-    assert!(n >= 2);
+    assert!(n >= 10);
 }
 
 fn assert_located(e: &ScenarioError, text: &str) {
