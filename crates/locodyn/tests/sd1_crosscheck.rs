@@ -132,7 +132,7 @@ fn reference(rd: f64, controlled: bool, t_end: f64) -> Metrics {
             a += ts / (0.01 + ts) * ((u - up) / ts - a);
             u_prev = Some(u);
             let det = a > 0.5 || u - y[11] > 1.0;
-            let mut enter = |s: &mut St, to: St, tcmd: f64, tref: f64| {
+            let enter = |s: &mut St, to: St, tcmd: f64, tref: f64| {
                 // Enter a recovery stage, skipping the reached ones.
                 let mut to = to;
                 loop {
