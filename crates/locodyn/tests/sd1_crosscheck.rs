@@ -338,3 +338,72 @@ fn sd1_agrees() {
 fn sd1_rd40000_agrees() {
     compare("sd1_rd40000", 40_000.0, Some(1));
 }
+
+/// The modal answer of SD1 from a Jacobian assembled by hand from the benchmark's equations
+/// (absolute angles; dF/dw and dF/dv of the printed contact formula by central differences),
+/// against `locodyn modes` on benchmarks/sd1_open.toml.
+#[test]
+fn sd1_modes_agree_with_a_hand_assembled_linearisation() {
+    let v0 = 50.0 / 3.0;
+    let (mut lo, mut hi) = (0.0f64, 0.01f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if 2.0 * force(mid * v0, v0, 0.4) < F_RES {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let w0 = 0.5 * (lo + hi) * v0;
+    let h = 1e-7;
+    let dfdw = (force(w0 + h, v0, 0.4) - force(w0 - h, v0, 0.4)) / (2.0 * h);
+    let dfdv_at_w = (force(w0, v0 + h, 0.4) - force(w0, v0 - h, 0.4)) / (2.0 * h);
+    // F(w(ω, v), v) with w = ω r − v: ∂F/∂ω = r dF/dw, ∂F/∂v = −dF/dw + ∂F/∂v|_w.
+    let (fo, fv) = (R * dfdw, -dfdw + dfdv_at_w);
+    // States: φ1..φ5 (0..5), ω1..ω5 (5..10), v (10).
+    let mut a = nalgebra::DMatrix::<f64>::zeros(11, 11);
+    for k in 0..5 {
+        a[(k, 5 + k)] = 1.0;
+    }
+    for k in 0..4 {
+        // M_k = K (φk − φk+1) + C (ωk − ωk+1) acts −M_k on node k and +M_k on node k+1.
+        for (node, sign) in [(k, -1.0), (k + 1, 1.0)] {
+            a[(5 + node, k)] += sign * K[k] / J[node];
+            a[(5 + node, k + 1)] -= sign * K[k] / J[node];
+            a[(5 + node, 5 + k)] += sign * C[k] / J[node];
+            a[(5 + node, 5 + k + 1)] -= sign * C[k] / J[node];
+        }
+    }
+    for wheel in [3, 4] {
+        a[(5 + wheel, 5 + wheel)] -= R * fo / J[wheel];
+        a[(5 + wheel, 10)] -= R * fv / J[wheel];
+        a[(10, 5 + wheel)] += fo / M;
+        a[(10, 10)] += fv / M;
+    }
+    let mut want: Vec<(f64, f64)> = a
+        .complex_eigenvalues()
+        .iter()
+        .filter(|l| l.im > 1e-6)
+        .map(|l| (l.im / (2.0 * std::f64::consts::PI), -l.re / l.norm()))
+        .collect();
+    want.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let path = format!(
+        "{}/../../benchmarks/sd1_open.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let (sc, _) = scenario::load(&path, &std::fs::read_to_string(&path).unwrap(), vec![]).unwrap();
+    let (_, _, got) = locodyn::analysis::modes::at_initial_steady_state(&sc).unwrap();
+    assert_eq!(got.modes.len(), want.len());
+    for (g, (f, z)) in got.modes.iter().zip(&want) {
+        assert!(
+            (g.frequency_hz - f).abs() < 1e-6 * f,
+            "{} vs {f}",
+            g.frequency_hz
+        );
+        assert!(
+            (g.damping_ratio - z).abs() < 1e-6,
+            "{} vs {z}",
+            g.damping_ratio
+        );
+    }
+}
