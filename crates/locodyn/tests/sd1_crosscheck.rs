@@ -44,6 +44,21 @@ fn force(w: f64, v: f64, mu_0: f64) -> f64 {
         * (eps / (1.0 + eps * eps) + (0.4 * eps).atan())
 }
 
+/// The steady slip velocity at v0: the smaller root of 2 F = F_res, by bisection on the rising
+/// branch.
+fn steady_slip(v0: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 0.01f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if 2.0 * force(mid * v0, v0, 0.4) < F_RES {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi) * v0
+}
+
 /// State: φ1..φ5, ω1..ω5, x, v.
 fn rhs(t: f64, y: &[f64; 12], tm: f64, dy: &mut [f64; 12]) {
     let (phi, om) = (&y[0..5], &y[5..10]);
@@ -81,18 +96,7 @@ struct Metrics {
 fn reference(rd: f64, controlled: bool, t_end: f64) -> Metrics {
     let t_dem = R * F_RES / I_GEAR;
     let v0 = 50.0 / 3.0;
-    // Smaller root of 2 F(s0) = F_res by bisection on the rising branch.
-    let (mut lo, mut hi) = (0.0f64, 0.01f64);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if 2.0 * force(mid * v0, v0, 0.4) < F_RES {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let s0 = 0.5 * (lo + hi);
-    let om0 = v0 * (1.0 + s0) / R;
+    let om0 = (v0 + steady_slip(v0)) / R;
     let mut y = [0.0; 12];
     let twists = [
         R * F_RES / K[0],
@@ -345,16 +349,7 @@ fn sd1_rd40000_agrees() {
 #[test]
 fn sd1_modes_agree_with_a_hand_assembled_linearisation() {
     let v0 = 50.0 / 3.0;
-    let (mut lo, mut hi) = (0.0f64, 0.01f64);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if 2.0 * force(mid * v0, v0, 0.4) < F_RES {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let w0 = 0.5 * (lo + hi) * v0;
+    let w0 = steady_slip(v0);
     let h = 1e-7;
     let dfdw = (force(w0 + h, v0, 0.4) - force(w0 - h, v0, 0.4)) / (2.0 * h);
     let dfdv_at_w = (force(w0, v0 + h, 0.4) - force(w0, v0 - h, 0.4)) / (2.0 * h);

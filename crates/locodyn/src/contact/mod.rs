@@ -122,21 +122,11 @@ impl ContactLaw {
         match self {
             ContactLaw::Polach { .. } => {
                 let v = speed_mps.abs().max(0.5);
-                // Golden-section search in ln(creep), as Polach::peak, through the load scaling.
+                // The maximum over ln(creep), through the load scaling of the patch.
                 let f = |ln_s: f64| {
                     self.longitudinal(wheel_load_n, ln_s.exp() * v, v, 1.0) / wheel_load_n
                 };
-                let (mut lo, mut hi) = ((1e-6f64).ln(), 0.0f64);
-                let r = 0.5 * (5.0f64.sqrt() - 1.0);
-                for _ in 0..120 {
-                    let (x1, x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
-                    if f(x1) < f(x2) {
-                        lo = x1;
-                    } else {
-                        hi = x2;
-                    }
-                }
-                f(0.5 * (lo + hi))
+                f(polach::golden_max(f, (1e-6f64).ln(), 0.0))
             }
             ContactLaw::Curve(c) => c.peak().1,
         }

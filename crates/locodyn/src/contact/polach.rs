@@ -95,6 +95,32 @@ pub fn reference_speed<S: Real>(speed: S, v_r: f64) -> S {
     }
 }
 
+/// The argument of the maximum of a unimodal f on [lo, hi] by golden-section search, to 1e-12.
+pub(crate) fn golden_max(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+    let r = 0.5 * (5.0f64.sqrt() - 1.0);
+    let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..200 {
+        if f1 < f2 {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + r * (hi - lo);
+            f2 = f(x2);
+        } else {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - r * (hi - lo);
+            f1 = f(x1);
+        }
+        if hi - lo < 1e-12 {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 /// The normalised Polach force F/(Q μ) for ε ≥ 0.
 #[inline]
 fn shape<S: Real>(eps: S, k_a: f64, k_s: f64) -> S {
@@ -187,29 +213,7 @@ impl Polach {
             let s = ln_s.exp();
             self.longitudinal(wheel_load_n, s * speed_mps, speed_mps, 1.0) / wheel_load_n
         };
-        let (mut lo, mut hi) = ((1e-6f64).ln(), 0.0f64);
-        let r = 0.5 * (5.0f64.sqrt() - 1.0);
-        let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
-        let (mut f1, mut f2) = (f(x1), f(x2));
-        for _ in 0..200 {
-            if f1 < f2 {
-                lo = x1;
-                x1 = x2;
-                f1 = f2;
-                x2 = lo + r * (hi - lo);
-                f2 = f(x2);
-            } else {
-                hi = x2;
-                x2 = x1;
-                f2 = f1;
-                x1 = hi - r * (hi - lo);
-                f1 = f(x1);
-            }
-            if hi - lo < 1e-12 {
-                break;
-            }
-        }
-        let x = 0.5 * (lo + hi);
+        let x = golden_max(f, (1e-6f64).ln(), 0.0);
         (x.exp(), f(x))
     }
 }
