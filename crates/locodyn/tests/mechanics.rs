@@ -175,6 +175,14 @@ fn sd1_steady_state_and_modal_structure() {
             assert!((vi - 50.0 / 3.0).abs() < 1e-7, "t = {ti}: {vi}");
         }
     }
+    // The axle signals: the wheelset carries F_res at the adhesion coefficient F_res/(2Q).
+    let f = r.series.column("axle1_tractive_force_n").unwrap();
+    let mu = r.series.column("axle1_adhesion_coefficient").unwrap();
+    let creep = r.series.column("axle1_creep").unwrap();
+    assert!((f[0] - 52_000.0).abs() < 1e-3);
+    assert!((mu[0] - 52_000.0 / 210_000.0).abs() < 1e-8);
+    let slip = r.series.column("axle1_slip_velocity_mps").unwrap();
+    assert!((creep[0] - slip[0] / v[0]).abs() < 1e-12);
     // ... and runs away after it: the open variant of SD1.
     let w2 = r.series.column("wheel2_omega_radps").unwrap();
     assert!(w2.last().unwrap() * 0.625 - v.last().unwrap() > 10.0);

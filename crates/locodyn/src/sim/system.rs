@@ -88,6 +88,17 @@ pub struct System {
     nominal: Vec<f64>,
 }
 
+/// The signals of every axle, as `axle{i}_<name>`: the sum of its wheels' creep forces, their
+/// mean slip velocity, the sum of their loads, the creep (slip velocity over the creep's
+/// reference speed) and the adhesion coefficient (force over load).
+pub const AXLE_SIGNALS: [&str; 5] = [
+    "tractive_force_n",
+    "slip_velocity_mps",
+    "wheel_load_n",
+    "creep",
+    "adhesion_coefficient",
+];
+
 /// Names of the signals every run records, in column order (controllers add theirs).
 pub const BASE_SIGNALS: [&str; 11] = [
     "t_s",
@@ -312,7 +323,20 @@ impl System {
                 v.push(format!("{}_torque_nm", m.name));
             }
         }
+        for i in 1..=self.axle_count() {
+            for q in AXLE_SIGNALS {
+                v.push(format!("axle{i}_{q}"));
+            }
+        }
         v
+    }
+
+    /// Drives with wheels are the axles (wheelsets), numbered from 1 in the drives' order.
+    fn axle_count(&self) -> usize {
+        self.networks
+            .iter()
+            .filter(|n| !n.wheels.is_empty())
+            .count()
     }
 
     /// The number of signals [`System::signals`] writes.
@@ -322,7 +346,10 @@ impl System {
             .iter()
             .map(|n| n.nodes.len() + n.springs.len() + 2 * n.wheels.len() + 2 * n.motors.len())
             .sum();
-        BASE_SIGNALS.len() + usize::from(self.has_adhesion_limits()) + net
+        BASE_SIGNALS.len()
+            + usize::from(self.has_adhesion_limits())
+            + net
+            + AXLE_SIGNALS.len() * self.axle_count()
     }
 
     /// Where the wheels run at time t with the train's front at x.
@@ -472,6 +499,28 @@ impl System {
                 out[k + 1] = torque;
                 k += 2;
             }
+        }
+        for net in self.networks.iter().filter(|n| !n.wheels.is_empty()) {
+            let (mut f, mut slip, mut load) = (0.0, 0.0, 0.0);
+            for (i, w) in net.wheels.iter().enumerate() {
+                let (fi, si) = net.wheel_force(i, y, y[V], self.site(t, y[X]));
+                f += fi;
+                slip += si;
+                load += w.load_n;
+            }
+            slip /= net.wheels.len() as f64;
+            let v_ref = match &net.contact {
+                Some(crate::contact::ContactLaw::Polach { model, .. }) => {
+                    crate::contact::polach::reference_speed(y[V], model.regularisation_speed_mps)
+                }
+                _ => y[V].abs(),
+            };
+            out[k] = f;
+            out[k + 1] = slip;
+            out[k + 2] = load;
+            out[k + 3] = slip / v_ref;
+            out[k + 4] = f / load;
+            k += AXLE_SIGNALS.len();
         }
     }
 }
