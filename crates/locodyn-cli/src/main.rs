@@ -65,6 +65,13 @@ enum Command {
         /// Print the result as JSON.
         #[arg(long)]
         json: bool,
+        /// Repeat over the values of one scenario value: `path=v1,v2,...` (units as with --set),
+        /// e.g. `--vary "drives.axle1.springs[0].stiffness=5 MN m/rad,8 MN m/rad"`.
+        #[arg(long, value_name = "PATH=V1,V2,...")]
+        vary: Option<String>,
+        /// With --vary: draw the frequencies against the varied value into FILE.png or .svg.
+        #[arg(long)]
+        plot: Option<PathBuf>,
         #[command(flatten)]
         overrides: Overrides,
     },
@@ -138,7 +145,16 @@ fn main() -> ExitCode {
         Command::Modes {
             scenario,
             json,
+            vary: Some(vary),
+            plot,
             overrides,
+        } => cmd_modes_vary(&scenario, &overrides.set, &vary, json, plot.as_deref()),
+        Command::Modes {
+            scenario,
+            json,
+            vary: None,
+            overrides,
+            ..
         } => match load(Some(&scenario), &overrides.set) {
             Ok((sc, _)) => match locodyn::analysis::modes::at_initial_steady_state(&sc) {
                 Ok((_, _, m)) => {
@@ -221,21 +237,124 @@ fn report(e: &ScenarioError, name: &str, text: &str) {
     }
 }
 
+fn modes_json(m: &locodyn::analysis::modes::Modes) -> serde_json::Value {
+    serde_json::json!({
+        "modes": m.modes.iter().map(|x| serde_json::json!({
+            "frequency_hz": x.frequency_hz,
+            "undamped_frequency_hz": x.undamped_frequency_hz,
+            "damping_ratio": x.damping_ratio,
+            "dominant": x.dominant,
+        })).collect::<Vec<_>>(),
+        "real_modes": m.real_modes.iter().map(|x| serde_json::json!({
+            "eigenvalue": x.eigenvalue,
+            "dominant": x.dominant,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// `modes --vary path=v1,v2,...`: the modes at each value.
+fn cmd_modes_vary(
+    scenario: &Path,
+    set: &[String],
+    vary: &str,
+    json: bool,
+    plot: Option<&Path>,
+) -> ExitCode {
+    let Some((path, values)) = vary.split_once('=') else {
+        eprintln!("error: --vary `{vary}`: expected path=v1,v2,...");
+        return ExitCode::from(1);
+    };
+    let values: Vec<&str> = values
+        .split(',')
+        .map(str::trim)
+        .filter(|v| !v.is_empty())
+        .collect();
+    if values.is_empty() {
+        eprintln!("error: --vary `{vary}`: no values");
+        return ExitCode::from(1);
+    }
+    let mut rows = Vec::new();
+    for v in &values {
+        let mut s = set.to_vec();
+        s.push(format!("{path}={v}"));
+        let (sc, _) = match load(Some(scenario), &s) {
+            Ok(x) => x,
+            Err(code) => return code,
+        };
+        match locodyn::analysis::modes::at_initial_steady_state(&sc) {
+            Ok((_, _, m)) => rows.push((v.to_string(), m)),
+            Err(e) => {
+                eprintln!("error: {path} = {v}: {e}");
+                return ExitCode::from(1);
+            }
+        }
+    }
+    if json {
+        let j: Vec<_> = rows
+            .iter()
+            .map(|(v, m)| {
+                let mut o = modes_json(m);
+                o["value"] = serde_json::json!(v);
+                o
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&j).expect("json"));
+    } else {
+        for (v, m) in &rows {
+            let f: Vec<String> = m
+                .modes
+                .iter()
+                .map(|x| format!("{:.3}", x.frequency_hz))
+                .collect();
+            println!("{path} = {v}: f_d [Hz] = {}", f.join(", "));
+        }
+    }
+    if let Some(file) = plot {
+        // x: the varied value in SI where it parses as a quantity, else its index.
+        let xs: Vec<f64> = values
+            .iter()
+            .enumerate()
+            .map(|(i, v)| locodyn::units::parse_quantity(v).map_or(i as f64, |q| q.value))
+            .collect();
+        let n = rows.iter().map(|(_, m)| m.modes.len()).max().unwrap_or(0);
+        let lines: Vec<Vec<(f64, f64)>> = (0..n)
+            .map(|k| {
+                rows.iter()
+                    .zip(&xs)
+                    .filter_map(|((_, m), x)| m.modes.get(k).map(|md| (*x, md.frequency_hz)))
+                    .collect()
+            })
+            .collect();
+        let series: Vec<plot::Series> = lines
+            .iter()
+            .enumerate()
+            .map(|(k, p)| plot::Series {
+                name: format!("mode {}", k + 1),
+                points: p,
+                markers: false,
+            })
+            .collect();
+        if let Err(e) = plot::line_chart(
+            file,
+            "Natural frequencies",
+            &format!("{path} [SI]"),
+            "damped frequency [Hz]",
+            &series,
+            false,
+        ) {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    }
+    ExitCode::SUCCESS
+}
+
 fn print_modes(m: &locodyn::analysis::modes::Modes, json: bool) {
     if json {
-        let j = serde_json::json!({
-            "modes": m.modes.iter().map(|x| serde_json::json!({
-                "frequency_hz": x.frequency_hz,
-                "undamped_frequency_hz": x.undamped_frequency_hz,
-                "damping_ratio": x.damping_ratio,
-                "dominant": x.dominant,
-            })).collect::<Vec<_>>(),
-            "real_modes": m.real_modes.iter().map(|x| serde_json::json!({
-                "eigenvalue": x.eigenvalue,
-                "dominant": x.dominant,
-            })).collect::<Vec<_>>(),
-        });
-        println!("{}", serde_json::to_string_pretty(&j).expect("json"));
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&modes_json(m)).expect("json")
+        );
         return;
     }
     println!(

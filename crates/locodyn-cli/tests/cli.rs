@@ -454,3 +454,52 @@ fn curve_writes_csv_png_svg_and_prints_json() {
     let csv = std::fs::read_to_string(out.join("curve.csv")).unwrap();
     assert!(csv.starts_with("speed_mps,speed_kmh,tractive_effort_n,adhesion_limit_n,power_limit_n"));
 }
+
+fn benchmark(name: &str) -> String {
+    format!("{}/../../benchmarks/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn modes_json_and_vary() {
+    let o = locodyn()
+        .args(["modes", "--json"])
+        .arg(benchmark("sd1_open.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let modes = j["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 4);
+    for key in [
+        "frequency_hz",
+        "undamped_frequency_hz",
+        "damping_ratio",
+        "dominant",
+    ] {
+        assert!(modes[0].get(key).is_some(), "{key}");
+    }
+    assert!(j["real_modes"][0]["eigenvalue"].as_f64().unwrap() < 0.0);
+    let dir = temp_dir("vary");
+    let o = locodyn()
+        .args([
+            "modes",
+            "--json",
+            "--vary",
+            "drives.axle1.springs[0].stiffness=5 MN m/rad,30 MN m/rad",
+            "--plot",
+        ])
+        .arg(dir.join("f.svg"))
+        .arg(benchmark("sd1_open.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = j.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    let f = |r: &serde_json::Value| r["modes"][0]["frequency_hz"].as_f64().unwrap();
+    assert!(
+        f(&rows[1]) > f(&rows[0]),
+        "a stiffer coupling raises the first mode"
+    );
+    assert!(dir.join("f.svg").exists());
+}
