@@ -11,6 +11,7 @@ mod adhesion;
 mod curve;
 mod fit;
 mod plot;
+mod spectrum;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -91,6 +92,8 @@ enum Command {
     Adhesion(Box<adhesion::AdhesionArgs>),
     /// Fit Polach's parameters (mu0, A, B, k_A, k_S) to measured adhesion-creep points.
     FitAdhesion(Box<fit::FitArgs>),
+    /// Amplitude spectrum of a recorded signal (Hann window, detrended, zero-padded).
+    Spectrum(Box<spectrum::SpectrumArgs>),
 }
 
 fn main() -> ExitCode {
@@ -114,6 +117,13 @@ fn main() -> ExitCode {
             overrides,
         } => cmd_check(&scenario, &overrides.set),
         Command::Adhesion(args) => match adhesion::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(1)
+            }
+        },
+        Command::Spectrum(args) => match spectrum::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("error: {e}");

@@ -503,3 +503,45 @@ fn modes_json_and_vary() {
     );
     assert!(dir.join("f.svg").exists());
 }
+
+#[test]
+fn spectrum_of_a_known_tone() {
+    let dir = temp_dir("spectrum");
+    let mut csv = String::from("t_s,x\n");
+    for k in 0..4000 {
+        let t = k as f64 * 5e-4;
+        csv += &format!(
+            "{t},{}\n",
+            2.5 * (2.0 * std::f64::consts::PI * 24.0 * t).sin() + 1.0
+        );
+    }
+    std::fs::write(dir.join("timeseries.csv"), csv).unwrap();
+    let o = locodyn()
+        .arg("spectrum")
+        .arg(&dir)
+        .args([
+            "--signal", "x", "--from", "0.5 s", "--to", "1.5 s", "--json", "--plot",
+        ])
+        .arg(dir.join("s.png"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let p = &j["peaks"][0];
+    assert!(
+        (p["frequency_hz"].as_f64().unwrap() - 24.0).abs() < 0.02,
+        "{p}"
+    );
+    assert!(
+        (p["amplitude"].as_f64().unwrap() - 2.5).abs() < 0.025,
+        "{p}"
+    );
+    assert!((j["frequency_resolution_hz"].as_f64().unwrap() - 1.0 / (2001.0 * 5e-4)).abs() < 1e-9);
+    let o = locodyn()
+        .arg("spectrum")
+        .arg(&dir)
+        .args(["--signal", "y"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+}

@@ -2,5 +2,6 @@
 
 pub mod curve;
 pub mod modes;
+pub mod spectrum;
 
 pub use curve::{traction_curve, CurveSpec, LoadCase, TractionCurve};

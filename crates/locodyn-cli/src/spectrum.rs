@@ -1,0 +1,118 @@
+//! `locodyn spectrum RUN_DIR --signal NAME`: amplitude spectrum of a recorded signal.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use locodyn::analysis::spectrum::amplitude_spectrum;
+use serde_json::json;
+
+#[derive(Args)]
+pub struct SpectrumArgs {
+    /// A run's output directory (with timeseries.csv).
+    run_dir: PathBuf,
+    /// The signal (column of timeseries.csv).
+    #[arg(long)]
+    signal: String,
+    /// Start of the window (default: the first sample), e.g. "4.5 s".
+    #[arg(long)]
+    from: Option<String>,
+    /// End of the window (default: the last sample).
+    #[arg(long)]
+    to: Option<String>,
+    /// Zero padding: the FFT length is at least this many times the window (default 8).
+    #[arg(long, default_value_t = 8)]
+    padding: usize,
+    /// Number of peaks to list.
+    #[arg(long, default_value_t = 10)]
+    peaks: usize,
+    #[arg(long)]
+    json: bool,
+    /// Draw the spectrum into FILE.png or FILE.svg.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+fn read_columns(path: &Path, signal: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let name = path.display().to_string();
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{name}: {e}"))?;
+    let header = rdr.headers().map_err(|e| format!("{name}: {e}"))?.clone();
+    let ti = header
+        .iter()
+        .position(|h| h == "t_s")
+        .ok_or_else(|| format!("{name}: no column t_s"))?;
+    let si = header.iter().position(|h| h == signal).ok_or_else(|| {
+        let cols: Vec<&str> = header.iter().collect();
+        let help = locodyn::text::nearest(signal, cols.iter().copied(), 3)
+            .map(|s| format!(" (did you mean `{s}`?)"))
+            .unwrap_or_default();
+        format!("{name}: no signal `{signal}`{help}")
+    })?;
+    let (mut t, mut x) = (Vec::new(), Vec::new());
+    for (row, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| format!("{name}:{}: {e}", row + 2))?;
+        let num = |i: usize| -> Result<f64, String> {
+            rec.get(i)
+                .and_then(|c| c.parse::<f64>().ok())
+                .ok_or_else(|| format!("{name}:{}:{}: not a number", row + 2, i + 1))
+        };
+        t.push(num(ti)?);
+        x.push(num(si)?);
+    }
+    Ok((t, x))
+}
+
+pub fn run(a: &SpectrumArgs) -> Result<(), String> {
+    let (t, x) = read_columns(&a.run_dir.join("timeseries.csv"), &a.signal)?;
+    let time = |s: &Option<String>, default: f64, flag: &str| -> Result<f64, String> {
+        match s {
+            Some(text) => crate::adhesion::quantity(flag, text, locodyn::units::Expect::TIME),
+            None => Ok(default),
+        }
+    };
+    let t0 = time(&a.from, t.first().copied().unwrap_or(0.0), "from")?;
+    let t1 = time(&a.to, t.last().copied().unwrap_or(0.0), "to")?;
+    let s = amplitude_spectrum(&t, &x, t0, t1, a.padding).map_err(|e| e.to_string())?;
+    let peaks = s.peaks(a.peaks, 0.01);
+    if let Some(file) = &a.plot {
+        let pts: Vec<(f64, f64)> = s
+            .frequencies_hz
+            .iter()
+            .copied()
+            .zip(s.amplitudes.iter().copied())
+            .collect();
+        let series = [crate::plot::Series {
+            name: a.signal.clone(),
+            points: &pts,
+            markers: false,
+        }];
+        crate::plot::chart(
+            file,
+            &format!("Amplitude spectrum, {:.3}-{:.3} s", t0, t1),
+            "frequency [Hz]",
+            &format!("amplitude of {}", a.signal),
+            &series,
+            false,
+            crate::plot::LegendPosition::UpperRight,
+        )?;
+    }
+    if a.json {
+        let j = json!({
+            "signal": a.signal,
+            "from_s": t0,
+            "to_s": t1,
+            "frequency_resolution_hz": s.resolution_hz,
+            "peaks": peaks.iter().map(|p| json!({"frequency_hz": p.frequency_hz, "amplitude": p.amplitude})).collect::<Vec<_>>(),
+        });
+        println!("{}", serde_json::to_string_pretty(&j).expect("json"));
+    } else {
+        println!(
+            "spectrum of {} over {:.4}-{:.4} s (resolution {:.4} Hz)",
+            a.signal, t0, t1, s.resolution_hz
+        );
+        println!("{:>14} {:>16}", "frequency_Hz", "amplitude");
+        for p in peaks {
+            println!("{:>14.4} {:>16.6e}", p.frequency_hz, p.amplitude);
+        }
+    }
+    Ok(())
+}
