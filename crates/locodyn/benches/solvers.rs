@@ -1,7 +1,8 @@
 //! Which diffsol method fits locodyn's problems: each method on a non-stiff case (the default
-//! start, throttle and cruise control at 5 Hz, so a restart every 0.2 s) and on a stiff one
-//! (a traction force lag of 0.1 ms, an eigenvalue of −10⁴ 1/s against train dynamics of
-//! minutes, without the controller's restarts).
+//! start, throttle and cruise control at 5 Hz, so a restart every 0.2 s), on a stiff one (a
+//! traction force lag of 0.1 ms, an eigenvalue of −10⁴ 1/s against train dynamics of minutes,
+//! without the controller's restarts), and on SD1 (elastic drive, Polach contact, the
+//! combined-correction slip controller at 1 kHz, 10 s; the control issue's speed benchmark).
 //!
 //! Run: `cargo bench -p locodyn --bench solvers`. The ratios between methods are the result;
 //! absolute times depend on the machine.
@@ -14,6 +15,16 @@ fn case(extra: &[&str]) -> Scenario {
     scenario::load("default", locodyn::DEFAULT_SCENARIO, o)
         .expect("valid")
         .0
+}
+
+fn sd1(method: &str) -> Scenario {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../benchmarks/sd1.toml");
+    let text = std::fs::read_to_string(path).expect("benchmarks/sd1.toml");
+    let o = vec![
+        Override::parse(&format!("solver.method={method}")).unwrap(),
+        Override::parse("solver.rtol=1e-6").unwrap(),
+    ];
+    scenario::load(path, &text, o).expect("valid").0
 }
 
 fn solvers(c: &mut Criterion) {
@@ -44,6 +55,16 @@ fn solvers(c: &mut Criterion) {
                 })
             });
         }
+    }
+    for method in ["esdirk34", "tr_bdf2", "bdf", "tsit45"] {
+        let sc = sd1(method);
+        group.bench_with_input(BenchmarkId::new("sd1_10s_1khz", method), &sc, |b, sc| {
+            b.iter(|| {
+                let r = locodyn::sim::run(sc, &mut |_| {}).expect("runs");
+                assert!(!matches!(r.stop, locodyn::sim::StopReason::Failure(_)));
+                r.stats.steps
+            })
+        });
     }
     group.finish();
 }
