@@ -336,3 +336,9 @@ fn contact_sections_are_validated() {
     let ok = format!("{hz}reference_load = \"100 kN\"\n");
     assert!(scenario::load_contact("c.toml", &ok).is_ok());
 }
+
+#[test]
+fn a_curve_needs_at_least_two_speed_steps() {
+    let e = single_error(BASE, &["curve.max_speed=0.1 km/h"]);
+    assert!(e.message.contains("at least two steps"), "{}", e.message);
+}

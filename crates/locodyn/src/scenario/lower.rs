@@ -1324,6 +1324,14 @@ fn lower_curve_section(
         false,
     )?;
     let step = l.opt_positive(&raw.step, Expect::SPEED, "curve.step", 0.5 / 3.6, false)?;
+    if max_speed < 2.0 * step {
+        l.err(
+            raw.max_speed.as_ref().map_or(0..0, |q| q.0.span()),
+            format!("curve.max_speed = {max_speed} m/s must be at least two steps of {step} m/s"),
+            None,
+        );
+        return None;
+    }
     if max_speed / step > 1e5 {
         l.err(
             raw.step.as_ref().map_or(0..0, |q| q.0.span()),
