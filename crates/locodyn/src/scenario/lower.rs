@@ -151,9 +151,15 @@ impl<'a> Lower<'a> {
             Some(v)
         } else {
             let bound = if allow_zero { "≥ 0" } else { "> 0" };
+            // Dimensionless values carry no unit in the message.
+            let unit = if expect.dim == Dim::NONE {
+                String::new()
+            } else {
+                format!(" {}", expect.si_unit)
+            };
             self.err(
                 q.0.span(),
-                format!("`{field}` must be {bound}, found {v} {}", expect.si_unit),
+                format!("`{field}` must be {bound}, found {v}{unit}"),
                 None,
             );
             None
