@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 mod adhesion;
 mod curve;
 mod fit;
+mod irregularity;
 mod plot;
 mod spectrum;
 
@@ -94,6 +95,8 @@ enum Command {
     FitAdhesion(Box<fit::FitArgs>),
     /// Amplitude spectrum of a recorded signal (Hann window, detrended, zero-padded).
     Spectrum(Box<spectrum::SpectrumArgs>),
+    /// Track irregularity (vertical profile, alignment, cross-level) from the FRA class PSDs.
+    Irregularity(Box<irregularity::IrregularityArgs>),
 }
 
 fn main() -> ExitCode {
@@ -117,6 +120,13 @@ fn main() -> ExitCode {
             overrides,
         } => cmd_check(&scenario, &overrides.set),
         Command::Adhesion(args) => match adhesion::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(1)
+            }
+        },
+        Command::Irregularity(args) => match irregularity::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("error: {e}");

@@ -545,3 +545,42 @@ fn spectrum_of_a_known_tone() {
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
 }
+
+#[test]
+fn irregularity_writes_the_columns_with_the_class_variance() {
+    let dir = temp_dir("irregularity");
+    let file = dir.join("irr.csv");
+    let o = locodyn()
+        .args([
+            "irregularity",
+            "--class",
+            "5",
+            "--length",
+            "5km",
+            "--seed",
+            "1",
+            "--out",
+        ])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&file).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "x_m,vertical_m,alignment_m,cross_level_m"
+    );
+    let v: Vec<f64> = lines
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(v.len(), 20000);
+    let rms = (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+    assert!((rms * 1e3 - 15.63).abs() < 0.03 * 15.63, "{rms}");
+    let o = locodyn()
+        .args(["irregularity", "--class", "7", "--length", "1 km", "--out"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+}

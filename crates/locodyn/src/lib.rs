@@ -8,6 +8,7 @@
 pub mod analysis;
 pub mod contact;
 pub mod interp;
+pub mod irregularity;
 pub mod mechanics;
 pub mod real;
 pub mod resistance;
