@@ -205,13 +205,13 @@ pub fn generate(
     let ifft = planner.plan_fft_inverse(n);
     let mut make = |kind: Kind| -> Vec<f64> {
         let mut spec = ifft.make_input_vec();
-        for k in k_first..=k_last {
+        for (k, line) in spec.iter_mut().enumerate().take(k_last + 1).skip(k_first) {
             let w = k as f64 * dw;
             let amp = (2.0 * class.psd(kind, w) * dw).sqrt();
             let phi = 2.0 * std::f64::consts::PI * rng.next_unit();
-            // x_n = Σ Re(c_k e^{i k 2π n/N}) with c_k = amp e^{iφ}: the inverse real FFT of
-            // N/2 · c_k (realfft's c2r sums both halves of the spectrum, unnormalised).
-            spec[k] =
+            // x_n = amp cos(Ω_k x_n + φ): realfft's unnormalised c2r adds the conjugate half
+            // of the spectrum, so line k holds amp e^{iφ}/2.
+            *line =
                 realfft::num_complex::Complex::new(0.5 * amp * phi.cos(), 0.5 * amp * phi.sin());
         }
         let mut out = ifft.make_output_vec();
