@@ -248,11 +248,16 @@ impl Controllers {
 
     fn inputs(&self) -> Inputs {
         let mut inputs = self.base.clone();
+        self.update_inputs(&mut inputs);
+        inputs
+    }
+
+    /// Writes the controllers' held outputs into `inputs` (no allocation).
+    fn update_inputs(&self, inputs: &mut Inputs) {
         inputs.throttle_limit = self.speed.iter().map(|c| c.output()).fold(1.0, f64::min);
         for c in &self.slip {
             inputs.motor_torque_nm[c.spec.motor] = c.torque_nm();
         }
-        inputs
     }
 
     fn signal_names(&self) -> Vec<String> {
@@ -582,6 +587,7 @@ impl Loop<'_> {
         let n = self.system.len();
         let ctx = *solver.state().y.context();
         let mut buf = NalgebraVec::<f64>::zeros(n, ctx);
+        let (mut y_buf, mut dy_buf) = (vec![0.0; n], vec![0.0; n]);
         let mut t = 0.0;
         let mut bp_index = 0;
         let mut restarts = 0;
@@ -671,19 +677,20 @@ impl Loop<'_> {
                 break StopReason::Time;
             }
             // Events at t: controller samples (zero-order hold), then a restart of the solver.
-            let y = solver.state().y.batch_as_slice(0).to_vec();
-            controllers.sample_due(t, &y, log);
-            *self.inputs.borrow_mut() = controllers.inputs();
+            // The buffers are reused: a 1 kHz controller restarts ten thousand times in 10 s.
+            y_buf.copy_from_slice(solver.state().y.batch_as_slice(0));
+            controllers.sample_due(t, &y_buf, log);
+            controllers.update_inputs(&mut self.inputs.borrow_mut());
             {
                 let st = solver.state_mut();
-                let mut dy = vec![0.0; n];
-                self.system.rhs(t, &y, &self.inputs.borrow(), &mut dy);
+                self.system
+                    .rhs(t, &y_buf, &self.inputs.borrow(), &mut dy_buf);
                 self.rhs_count.set(self.rhs_count.get() + 1);
-                st.dy.batch_as_mut_slice(0).copy_from_slice(&dy);
+                st.dy.batch_as_mut_slice(0).copy_from_slice(&dy_buf);
             }
             restarts += 1;
             if (rec.next_time() - t).abs() <= tol(t) {
-                rec.push(self.system, controllers, t, &y);
+                rec.push(self.system, controllers, t, &y_buf);
                 rec.next_index += 1;
             }
         };
