@@ -521,6 +521,18 @@ fn print_summary(sc: &Scenario, r: &RunResult, out: &Path) {
         r.ledger.gravity_work_j / 1e6,
         r.ledger.balance_rel_error
     );
+    if !sc.drives.is_empty() {
+        let l = &r.ledger;
+        println!(
+            "  drives: electrical input {:.3} MJ, motor work {:.3} MJ, motor losses {:.3} MJ, converter losses {:.3} MJ, contact {:.3} MJ, dampers {:.3} MJ",
+            l.electrical_input_j / 1e6,
+            l.motor_work_j / 1e6,
+            l.motor_loss_j / 1e6,
+            l.converter_loss_j / 1e6,
+            l.contact_dissipation_j / 1e6,
+            l.damper_dissipation_j / 1e6
+        );
+    }
     println!(
         "  solver {}: {} steps, {} rhs evaluations, {:.3} s wall, {:.0}x real time",
         sc.solver.method.name(),

@@ -10,6 +10,7 @@ pub mod contact;
 pub mod interp;
 pub mod irregularity;
 pub mod mechanics;
+pub mod motor;
 pub mod real;
 pub mod resistance;
 pub mod scenario;

@@ -18,6 +18,7 @@
 //! per wheel; motor work T ω.
 
 use crate::contact::{AxleRole, ContactLaw, RailCondition};
+use crate::motor::{MotorModel, MotorOutput};
 use crate::real::Real;
 use crate::track::Track;
 
@@ -53,7 +54,8 @@ pub struct Wheel {
     pub leading: bool,
 }
 
-/// A motor: torque on a node through a ratio (T_node = ratio × T_motor).
+/// A motor: torque on a node through a ratio (T_node = ratio × T_motor, ω_motor = ratio ×
+/// ω_node), with its model (ideal, torque source, induction machine) and its supply.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Motor {
     pub name: String,
@@ -61,6 +63,32 @@ pub struct Motor {
     pub ratio: f64,
     /// Torque demand at the motor shaft [N m]; a wheel-slip controller modulates it.
     pub torque_nm: f64,
+    pub model: MotorModel,
+    /// Index of the supply in the scenario's supplies, if the motor draws from one.
+    pub supply: Option<usize>,
+}
+
+/// Where a motor's DC-link voltage comes from, resolved when the system is assembled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DcLink {
+    /// No supply (ideal and torque-source motors): the motor is its own source.
+    None,
+    /// A stiff DC link.
+    Fixed { voltage_v: f64 },
+    /// A DC link with dynamics: its voltage is state `index`, whose derivative slot gathers the
+    /// load until the supply is evaluated.
+    State { index: usize },
+}
+
+/// The most states a motor model has.
+pub const MAX_MOTOR_STATES: usize = 4;
+
+/// A motor placed in the system: its states start at `state0`.
+#[derive(Clone, Debug)]
+pub struct PlacedMotor {
+    pub motor: Motor,
+    pub state0: usize,
+    pub link: DcLink,
 }
 
 /// A drive network with its state offsets in the system's state vector.
@@ -69,7 +97,7 @@ pub struct Network {
     pub nodes: Vec<Node>,
     pub springs: Vec<Spring>,
     pub wheels: Vec<Wheel>,
-    pub motors: Vec<Motor>,
+    pub motors: Vec<PlacedMotor>,
     /// The contact law of the wheels (the scenario requires one when there are wheels).
     pub contact: Option<ContactLaw>,
     /// Index of the first node speed; node k is at omega0 + k.
@@ -94,14 +122,64 @@ pub struct WheelSite<'a> {
 #[derive(Clone, Copy, Debug)]
 pub struct NetworkPowers<S> {
     pub traction_force: S,
+    /// Mechanical power of the motors T ω.
     pub motor: S,
+    /// Electrical input of the motors without a dynamic DC link (those with one add theirs to
+    /// the link's load slot).
+    pub input: S,
+    pub motor_loss: S,
+    pub converter_loss: S,
     pub damping: S,
     pub contact: S,
 }
 
 impl Network {
+    /// Nodes, springs and motor states.
     pub fn state_count(&self) -> usize {
-        self.nodes.len() + self.springs.len()
+        self.nodes.len()
+            + self.springs.len()
+            + self
+                .motors
+                .iter()
+                .map(|m| m.motor.model.state_count())
+                .sum::<usize>()
+    }
+
+    /// The outputs of motor j at state y, the derivatives of its own states written to `dx`
+    /// (of the motor's state count).
+    #[inline]
+    pub fn motor_output<S: Real>(
+        &self,
+        j: usize,
+        t: f64,
+        y: &[S],
+        motor_torques_nm: &[f64],
+        dx: &mut [S],
+    ) -> MotorOutput<S> {
+        let pm = &self.motors[j];
+        let m = &pm.motor;
+        let omega_m = y[self.omega0 + m.node] * m.ratio;
+        let n = m.model.state_count();
+        let u_dc = match pm.link {
+            DcLink::None => S::zero(),
+            DcLink::Fixed { voltage_v } => S::from(voltage_v),
+            DcLink::State { index } => y[index],
+        };
+        m.model.evaluate(
+            t,
+            &y[pm.state0..pm.state0 + n],
+            omega_m,
+            motor_torques_nm[self.motor0 + j],
+            u_dc,
+            dx,
+        )
+    }
+
+    /// The outputs of motor j at state y, for the recorded signals.
+    pub fn motor_signals(&self, j: usize, t: f64, y: &[f64], torques: &[f64]) -> MotorOutput<f64> {
+        let mut dx = [0.0; MAX_MOTOR_STATES];
+        let n = self.motors[j].motor.model.state_count();
+        self.motor_output(j, t, y, torques, &mut dx[..n])
     }
 
     /// Spring torque [N m] and twist rate [rad/s] at state y.
@@ -145,6 +223,7 @@ impl Network {
         motor_torques_nm: &[f64],
         dy: &mut [S],
     ) -> NetworkPowers<S> {
+        let t = site.t;
         let n = self.nodes.len();
         for d in &mut dy[self.omega0..self.omega0 + n] {
             *d = S::zero();
@@ -152,6 +231,9 @@ impl Network {
         let mut p = NetworkPowers {
             traction_force: S::zero(),
             motor: S::zero(),
+            input: S::zero(),
+            motor_loss: S::zero(),
+            converter_loss: S::zero(),
             damping: S::zero(),
             contact: S::zero(),
         };
@@ -168,15 +250,36 @@ impl Network {
             p.traction_force += f;
             p.contact += f * slip;
         }
-        for (j, m) in self.motors.iter().enumerate() {
-            let torque = motor_torques_nm[self.motor0 + j] * m.ratio;
-            dy[self.omega0 + m.node] += S::from(torque);
-            p.motor += y[self.omega0 + m.node] * torque;
+        for (j, pm) in self.motors.iter().enumerate() {
+            let n = pm.motor.model.state_count();
+            let dx = &mut dy[pm.state0..pm.state0 + n];
+            let out = self.motor_output(j, t, y, motor_torques_nm, dx);
+            let node = self.omega0 + pm.motor.node;
+            let torque = out.torque_nm * pm.motor.ratio;
+            dy[node] += torque;
+            p.motor += y[node] * torque;
+            match pm.link {
+                DcLink::State { index } => dy[index] += out.input_w,
+                _ => p.input += out.input_w,
+            }
+            p.motor_loss += out.motor_loss_w;
+            p.converter_loss += out.converter_loss_w;
         }
         for (k, node) in self.nodes.iter().enumerate() {
             dy[self.omega0 + k] = dy[self.omega0 + k] / node.inertia_kgm2;
         }
         p
+    }
+
+    /// Magnetic energy of the motors [J].
+    pub fn magnetic_energy(&self, y: &[f64]) -> f64 {
+        self.motors
+            .iter()
+            .map(|pm| {
+                let n = pm.motor.model.state_count();
+                pm.motor.model.stored_energy(&y[pm.state0..pm.state0 + n])
+            })
+            .sum()
     }
 
     /// Kinetic energy of the nodes and elastic energy of the springs [J].

@@ -157,6 +157,12 @@ expect_consts! {
     INERTIA = Dim::INERTIA, "kg*m^2", "moment of inertia";
     ANGULAR_SPEED = Dim::ANGULAR_SPEED, "rad/s", "angular speed";
     VOLTAGE = Dim::VOLTAGE, "V", "voltage";
+    CURRENT = Dim::new(0, 0, 0, 1, 0), "A", "electric current";
+    RESISTANCE = Dim::new(2, 1, -3, -2, 0), "Ohm", "resistance";
+    INDUCTANCE = Dim::new(2, 1, -2, -2, 0), "H", "inductance";
+    MAGNETIC_FLUX = Dim::new(2, 1, -2, -1, 0), "Wb", "magnetic flux";
+    CAPACITANCE = Dim::new(-2, -1, 4, 2, 0), "F", "capacitance";
+    TORQUE_RATE = Dim::new(2, 1, -3, 0, 0), "N*m/s", "torque rate";
 }
 
 impl Expect {
@@ -278,6 +284,7 @@ const UNITS: &[UnitDef] = &[
     u("Ω", 1.0, Dim::new(2, 1, -3, -2, 0), true),
     u("H", 1.0, Dim::new(2, 1, -2, -2, 0), true),
     u("Wb", 1.0, Dim::new(2, 1, -2, -1, 0), true),
+    u("F", 1.0, Dim::new(-2, -1, 4, 2, 0), true),
     u("%", 1e-2, Dim::NONE, false),
     u("permille", 1e-3, Dim::NONE, false),
     u("‰", 1e-3, Dim::NONE, false),

@@ -1,6 +1,8 @@
 //! From the file's serde types to the validated SI scenario, collecting every error with its
 //! location, expected unit and, where it helps, a suggestion.
 
+mod motors;
+
 use std::collections::BTreeMap;
 use std::ops::Range;
 
@@ -1172,6 +1174,7 @@ fn lower_drives(
     l: &mut Lower,
     raw: &BTreeMap<String, RawDrive>,
     has_contact: bool,
+    types: Option<&BTreeMap<String, motors::MotorType>>,
 ) -> Option<Vec<DriveSpec>> {
     use crate::mechanics::{Motor, Node, Spring, Wheel};
     let mut out = Vec::new();
@@ -1287,13 +1290,69 @@ fn lower_drives(
             ok &= unique(l, &m.name);
             let node = node_index(l, &m.node, &g("node"));
             let r = l.opt_positive(&m.ratio, Expect::RATIO, &g("ratio"), 1.0, false);
-            let t = l.q(&m.torque, Expect::TORQUE, &g("torque"));
-            match (node, r, t) {
-                (Some(node), Some(ratio), Some(torque_nm)) => motors.push(Motor {
+            let kind = match &m.kind {
+                None => Some(motors::MotorType {
+                    model: crate::motor::MotorModel::Ideal,
+                    supply: None,
+                }),
+                Some(s) => {
+                    let n = s.get().trim();
+                    // Without the types (they had errors) the lookup says nothing more.
+                    let Some(types) = types else {
+                        ok = false;
+                        continue;
+                    };
+                    let found = types.get(n).cloned();
+                    if found.is_none() {
+                        let help = nearest(n, types.keys().map(|k| k.as_str()), 2)
+                            .map(|s| format!("did you mean `{s}`?"))
+                            .or_else(|| Some("define it as [motor_types.<name>]".into()));
+                        l.err(
+                            s.span(),
+                            format!("`{}`: no motor type `{n}`", g("type")),
+                            help,
+                        );
+                    }
+                    found
+                }
+            };
+            let open_loop = matches!(
+                kind.as_ref().map(|k| &k.model),
+                Some(crate::motor::MotorModel::Induction(
+                    crate::motor::InductionDrive {
+                        control: crate::motor::InductionControl::VoltsPerHertz(_),
+                        ..
+                    }
+                ))
+            );
+            let t = match (&m.torque, open_loop) {
+                (Some(q), false) => l.q(q, Expect::TORQUE, &g("torque")),
+                (None, true) => Some(0.0),
+                (Some(q), true) => {
+                    l.err(
+                        q.0.span(),
+                        format!("`{}`: a motor under open-loop V/f control takes no torque command; its torque follows from the supply's frequency and voltage", g("torque")),
+                        None,
+                    );
+                    None
+                }
+                (None, false) => {
+                    l.err(
+                        m.name.span(),
+                        format!("missing `{}` (the torque command, in N*m)", g("torque")),
+                        None,
+                    );
+                    None
+                }
+            };
+            match (node, r, t, kind) {
+                (Some(node), Some(ratio), Some(torque_nm), Some(kind)) => motors.push(Motor {
                     name: m.name.get().trim().to_string(),
                     node,
                     ratio,
                     torque_nm,
+                    model: kind.model,
+                    supply: kind.supply,
                 }),
                 _ => ok = false,
             }
@@ -1654,13 +1713,6 @@ fn lower_driver(l: &mut Lower, raw: &RawDriver) -> Option<Driver> {
     })
 }
 
-/// Torque rate [N m/s].
-const TORQUE_RATE: Expect = Expect {
-    dim: Dim::new(2, 1, -3, 0, 0),
-    si_unit: "N*m/s",
-    what: "torque rate",
-};
-
 fn lower_controllers(
     l: &mut Lower,
     raw: &BTreeMap<String, RawController>,
@@ -1840,7 +1892,7 @@ fn lower_controllers(
         let tau = l.opt_positive(&c.filter_time, Expect::TIME, &f("filter_time"), 0.01, true);
         let r_d = l.opt_positive(
             &c.reduction_rate,
-            TORQUE_RATE,
+            Expect::TORQUE_RATE,
             &f("reduction_rate"),
             10_000.0,
             false,
@@ -1854,7 +1906,12 @@ fn lower_controllers(
                     .iter()
                     .enumerate()
                     .map(|(k, q)| {
-                        l.positive(q, TORQUE_RATE, &f(&format!("recovery_rates[{k}]")), false)
+                        l.positive(
+                            q,
+                            Expect::TORQUE_RATE,
+                            &f(&format!("recovery_rates[{k}]")),
+                            false,
+                        )
                     })
                     .collect();
                 match v {
@@ -2006,7 +2063,10 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
     let train = lower_train(l, raw, &vehicles);
     let track = lower_track(l, &raw.track, train.as_ref().map(|t| t.curve_resistance));
     let rail = lower_rail(l, &raw.rail);
-    let drives = lower_drives(l, &raw.drives, raw.contact.is_some());
+    let supplies = motors::lower_supplies(l, &raw.supplies);
+    let motor_types =
+        motors::lower_motor_types(l, &raw.motor_types, supplies.as_deref().unwrap_or(&[]));
+    let drives = lower_drives(l, &raw.drives, raw.contact.is_some(), motor_types.as_ref());
     let curve = match (&train, &track) {
         (Some(t), Some(tr)) => lower_curve_section(l, &raw.curve, &vehicles, t, tr),
         _ => None,
@@ -2068,6 +2128,7 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
         },
         curve: curve?,
         drives: drives?,
+        supplies: supplies?,
         driver: driver?,
         controllers: controllers?,
         solver: solver?,

@@ -233,6 +233,13 @@ pub struct DriveSpec {
     pub motors: Vec<crate::mechanics::Motor>,
 }
 
+/// A named supply.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SupplySpec {
+    pub name: String,
+    pub supply: crate::motor::supply::Supply,
+}
+
 /// A complete, validated scenario.
 #[derive(Clone, Debug)]
 pub struct Scenario {
@@ -248,6 +255,8 @@ pub struct Scenario {
     pub curve: crate::analysis::CurveSpec,
     /// Drive networks (their state offsets are set when the system is assembled).
     pub drives: Vec<DriveSpec>,
+    /// The supplies the motors' inverters draw from.
+    pub supplies: Vec<SupplySpec>,
     pub driver: Driver,
     pub controllers: Vec<ControllerSpec>,
     pub solver: SolverSettings,

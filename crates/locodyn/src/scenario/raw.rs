@@ -230,8 +230,79 @@ pub struct RawMotor {
     pub node: SStr,
     /// T_node = ratio × T_motor (default 1).
     pub ratio: Option<Q>,
-    /// Constant torque at the motor shaft.
-    pub torque: Q,
+    /// Torque command at the motor shaft (a wheel-slip controller modulates it); not for a
+    /// motor under open-loop V/f control.
+    pub torque: Option<Q>,
+    /// A [motor_types] name; without it the motor is ideal (its torque is the command).
+    #[serde(rename = "type")]
+    pub kind: Option<SStr>,
+}
+
+/// A motor type. `model = "torque_source"`: `response_time`, `rate_limit`, `max_torque`,
+/// `max_power`, `critical_speed`, `max_speed`, `efficiency`. `model = "induction"`: the machine
+/// (`pole_pairs`, `stator_inductance`, `rotor_inductance`, `magnetising_inductance`,
+/// `stator_resistance`, `rotor_resistance`), its inverter (`supply`, `modulation`,
+/// `inverter_efficiency`) and its control: `control = "v_f"` (`frequency`, `voltage`,
+/// `voltage_measure`, `frequency_rise`, `voltage_rise`) or `control = "field_oriented"`
+/// (`rated_flux`, `max_current`, `max_power`, `current_time_constant`, `voltage_margin`).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawMotorType {
+    pub model: SStr,
+    pub response_time: Option<Q>,
+    pub rate_limit: Option<Q>,
+    pub max_torque: Option<Q>,
+    pub max_power: Option<Q>,
+    pub critical_speed: Option<Q>,
+    pub max_speed: Option<Q>,
+    pub efficiency: Option<Q>,
+    pub pole_pairs: Option<Q>,
+    pub stator_inductance: Option<Q>,
+    pub rotor_inductance: Option<Q>,
+    pub magnetising_inductance: Option<Q>,
+    pub stator_resistance: Option<Q>,
+    pub rotor_resistance: Option<Q>,
+    pub supply: Option<SStr>,
+    /// "sine", "space_vector" (default) or "six_step".
+    pub modulation: Option<SStr>,
+    pub inverter_efficiency: Option<Q>,
+    /// "v_f" or "field_oriented".
+    pub control: Option<SStr>,
+    pub frequency: Option<Q>,
+    pub voltage: Option<Q>,
+    /// What `voltage` is: "phase_peak", "phase_rms", "line_peak", "line_rms" or "dc_link"
+    /// (the DC-link voltage at the inverter's full modulation).
+    pub voltage_measure: Option<SStr>,
+    pub frequency_rise: Option<Q>,
+    pub voltage_rise: Option<Q>,
+    /// Rotor flux linkage amplitude below base speed.
+    pub rated_flux: Option<Q>,
+    /// Stator current limit, phase RMS.
+    pub max_current: Option<Q>,
+    pub current_time_constant: Option<Q>,
+    pub voltage_margin: Option<Q>,
+}
+
+/// A supply of inverters. `type = "dc"`: a stiff DC link of `voltage`. `type = "ac"`: a line of
+/// `voltage` (RMS) and `frequency` through transformer (`secondary_voltage` RMS,
+/// `winding_resistance`) and four-quadrant converter (`converter_efficiency`, `max_current`
+/// RMS, `current_time_constant`) to a DC link (`dc_voltage`, `capacitance`,
+/// `voltage_bandwidth`).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawSupply {
+    #[serde(rename = "type")]
+    pub kind: SStr,
+    pub voltage: Option<Q>,
+    pub frequency: Option<Q>,
+    pub secondary_voltage: Option<Q>,
+    pub winding_resistance: Option<Q>,
+    pub converter_efficiency: Option<Q>,
+    pub max_current: Option<Q>,
+    pub current_time_constant: Option<Q>,
+    pub dc_voltage: Option<Q>,
+    pub capacitance: Option<Q>,
+    pub voltage_bandwidth: Option<Q>,
 }
 
 /// A drive network: nodes, springs, wheels and motors, named; names are unique in the scenario.
@@ -535,6 +606,12 @@ pub struct RawScenario {
     /// Drive networks by name; their wheels drive the train through the [contact] law.
     #[serde(default)]
     pub drives: BTreeMap<String, RawDrive>,
+    /// Motor types by name, used by the drives' motors.
+    #[serde(default)]
+    pub motor_types: BTreeMap<String, RawMotorType>,
+    /// Supplies of the inverters by name.
+    #[serde(default)]
+    pub supplies: BTreeMap<String, RawSupply>,
     #[serde(default)]
     pub driver: RawDriver,
     /// Discrete controllers by name.

@@ -1,7 +1,11 @@
 //! The energy ledger of a run.
 //!
-//! Balance: ΔE_kin + ΔE_pot + ΔE_rot + ΔE_elastic = W_traction + W_motor − D_resistance − D_curve
-//! − D_dampers − D_contact, where the work and dissipation
+//! Balance: ΔE_kin + ΔE_pot + ΔE_rot + ΔE_elastic + ΔE_electric = W_traction + E_electrical
+//! − D_resistance − D_curve − D_dampers − D_contact − D_motors − D_converters, where E_electrical
+//! is the energy drawn from lines, catenaries and DC links (an ideal motor's work counts as its
+//! input) and ΔE_electric the change of the motors' magnetic and the DC links' capacitor
+//! energy. The electrical side closes on its own too: E_electrical = W_motor + D_motors +
+//! D_converters + ΔE_electric. The work and dissipation
 //! terms are quadratures integrated with the dynamics and the energies are evaluated from the
 //! initial and final states (E_pot from the track's elevation, not from the integrated gravity
 //! work, so the balance checks the integration). The integrated gravity work is reported too; it
@@ -25,6 +29,13 @@ pub struct EnergyLedger {
     pub rotational_energy_change_j: f64,
     /// Change of the drives' elastic energy.
     pub elastic_energy_change_j: f64,
+    pub electrical_input_j: f64,
+    pub motor_loss_j: f64,
+    pub converter_loss_j: f64,
+    /// Change of the motors' magnetic energy and the DC links' energy.
+    pub electrical_energy_change_j: f64,
+    /// E_electrical − W_motor − D_motors − D_converters − ΔE_electric.
+    pub electrical_residual_j: f64,
     /// ΔE_kin + ΔE_pot − W_traction + D_resistance + D_curve.
     pub residual_j: f64,
     /// |residual| divided by the largest term of the balance.
@@ -53,10 +64,17 @@ impl EnergyLedger {
             drot += k1 - k0;
             dela += e1 - e0;
         }
-        let residual = dkin + dpot + drot + dela - w_t - w_m + d_r + d_c + d_d + d_k;
-        let largest = [dkin, dpot, drot, dela, w_t, w_m, d_r, d_c, d_d, d_k]
-            .iter()
-            .fold(0.0f64, |a, b| a.max(b.abs()));
+        let e_in = q(LedgerTerm::ElectricalInput);
+        let d_m = q(LedgerTerm::MotorLoss);
+        let d_v = q(LedgerTerm::ConverterLoss);
+        let delec = system.electrical_energy(y1) - system.electrical_energy(y0);
+        let residual =
+            dkin + dpot + drot + dela + delec - w_t - e_in + d_r + d_c + d_d + d_k + d_m + d_v;
+        let largest = [
+            dkin, dpot, drot, dela, delec, w_t, e_in, w_m, d_r, d_c, d_d, d_k, d_m, d_v,
+        ]
+        .iter()
+        .fold(0.0f64, |a, b| a.max(b.abs()));
         EnergyLedger {
             traction_work_j: w_t,
             resistance_dissipation_j: d_r,
@@ -69,6 +87,11 @@ impl EnergyLedger {
             contact_dissipation_j: d_k,
             rotational_energy_change_j: drot,
             elastic_energy_change_j: dela,
+            electrical_input_j: e_in,
+            motor_loss_j: d_m,
+            converter_loss_j: d_v,
+            electrical_energy_change_j: delec,
+            electrical_residual_j: e_in - w_m - d_m - d_v - delec,
             residual_j: residual,
             balance_rel_error: if largest > 0.0 {
                 residual.abs() / largest

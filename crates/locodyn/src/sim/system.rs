@@ -5,7 +5,8 @@
 //! curve resistance, work of gravity), integrated by the same solver as the dynamics so that the
 //! ledger closes to the integration tolerance.
 
-use crate::mechanics::{Network, WheelSite};
+use crate::mechanics::{DcLink, Network, PlacedMotor, WheelSite};
+use crate::motor::supply::Supply;
 use crate::real::Real;
 use crate::scenario::{Scenario, Schedule};
 use crate::track::CurveResistance;
@@ -33,10 +34,16 @@ pub enum LedgerTerm {
     DamperDissipation,
     /// ∫ F (ω r − v) dt: dissipation in the wheel-rail contacts.
     ContactDissipation,
+    /// ∫ P dt drawn from the line, catenary or DC links (for an ideal motor: its work).
+    ElectricalInput,
+    /// ∫ P_loss dt in the motors (copper losses, torque-source efficiency).
+    MotorLoss,
+    /// ∫ P_loss dt in inverters, four-quadrant converters and transformers.
+    ConverterLoss,
 }
 
 impl LedgerTerm {
-    pub const ALL: [LedgerTerm; 7] = [
+    pub const ALL: [LedgerTerm; 10] = [
         LedgerTerm::TractionWork,
         LedgerTerm::ResistanceDissipation,
         LedgerTerm::CurveDissipation,
@@ -44,6 +51,9 @@ impl LedgerTerm {
         LedgerTerm::MotorWork,
         LedgerTerm::DamperDissipation,
         LedgerTerm::ContactDissipation,
+        LedgerTerm::ElectricalInput,
+        LedgerTerm::MotorLoss,
+        LedgerTerm::ConverterLoss,
     ];
     pub fn key(self) -> &'static str {
         match self {
@@ -54,6 +64,9 @@ impl LedgerTerm {
             LedgerTerm::MotorWork => "motor_work_j",
             LedgerTerm::DamperDissipation => "damper_dissipation_j",
             LedgerTerm::ContactDissipation => "contact_dissipation_j",
+            LedgerTerm::ElectricalInput => "electrical_input_j",
+            LedgerTerm::MotorLoss => "motor_loss_j",
+            LedgerTerm::ConverterLoss => "converter_loss_j",
         }
     }
 }
@@ -74,12 +87,22 @@ struct TractionSlot {
     state: Option<usize>,
 }
 
+/// A supply placed in the system: its states start at `state0`.
+#[derive(Clone, Debug)]
+pub struct PlacedSupply {
+    pub name: String,
+    pub supply: Supply,
+    pub state0: usize,
+}
+
 /// The continuous-time system of a scenario.
 #[derive(Clone, Debug)]
 pub struct System {
     pub train: PointMassTrain,
     /// The drive networks, their states after the traction lags.
     pub networks: Vec<Network>,
+    /// The DC links, their states after the networks'.
+    pub supplies: Vec<PlacedSupply>,
     traction: Vec<TractionSlot>,
     throttle: Schedule,
     ledger_start: usize,
@@ -137,6 +160,28 @@ impl System {
             });
             traction.push(TractionSlot { vehicle: i, state });
         }
+        let network_states: usize = sc
+            .drives
+            .iter()
+            .map(|d| {
+                d.nodes.len()
+                    + d.springs.len()
+                    + d.motors
+                        .iter()
+                        .map(|m| m.model.state_count())
+                        .sum::<usize>()
+            })
+            .sum();
+        let mut supplies = Vec::new();
+        let mut next = state_names.len() + network_states;
+        for sp in &sc.supplies {
+            supplies.push(PlacedSupply {
+                name: sp.name.clone(),
+                supply: sp.supply.clone(),
+                state0: next,
+            });
+            next += sp.supply.state_count();
+        }
         let mut networks = Vec::new();
         let mut motor0 = 0;
         for d in &sc.drives {
@@ -150,17 +195,46 @@ impl System {
                 state_names.push(format!("{}_twist_rad", sp.name));
                 nominal.push(1e-3);
             }
+            let mut motors = Vec::new();
+            for m in &d.motors {
+                let state0 = state_names.len();
+                for (k, q) in m.model.state_names().iter().enumerate() {
+                    state_names.push(format!("{}_{q}", m.name));
+                    nominal.push(m.model.nominal(k));
+                }
+                let link = match m.supply.map(|i| &supplies[i]) {
+                    None => DcLink::None,
+                    Some(PlacedSupply {
+                        supply: Supply::Dc { voltage_v },
+                        ..
+                    }) => DcLink::Fixed {
+                        voltage_v: *voltage_v,
+                    },
+                    Some(p) => DcLink::State { index: p.state0 },
+                };
+                motors.push(PlacedMotor {
+                    motor: m.clone(),
+                    state0,
+                    link,
+                });
+            }
             networks.push(Network {
                 nodes: d.nodes.clone(),
                 springs: d.springs.clone(),
                 wheels: d.wheels.clone(),
-                motors: d.motors.clone(),
+                motors,
                 contact: sc.contact.clone(),
                 omega0,
                 theta0,
                 motor0,
             });
             motor0 += d.motors.len();
+        }
+        for sp in &supplies {
+            for (k, q) in sp.supply.state_names().iter().enumerate() {
+                state_names.push(format!("{}_{q}", sp.name));
+                nominal.push(sp.supply.nominal(k));
+            }
         }
         let ledger_start = state_names.len();
         let energy_scale = 0.5 * train.effective_mass_kg * 10.0f64.powi(2);
@@ -172,6 +246,7 @@ impl System {
             n: state_names.len(),
             train,
             networks,
+            supplies,
             traction,
             throttle: sc.driver.throttle.clone(),
             ledger_start,
@@ -200,7 +275,7 @@ impl System {
             motor_torque_nm: self
                 .networks
                 .iter()
-                .flat_map(|n| n.motors.iter().map(|m| m.torque_nm))
+                .flat_map(|n| n.motors.iter().map(|m| m.motor.torque_nm))
                 .collect(),
         }
     }
@@ -210,7 +285,7 @@ impl System {
         self.networks
             .iter()
             .flat_map(|n| n.motors.iter())
-            .position(|m| m.name == name)
+            .position(|m| m.motor.name == name)
     }
 
     /// The node speed's state index and the radius of a wheel, by the wheel's name.
@@ -259,14 +334,26 @@ impl System {
         self.ledger_start + term as usize
     }
 
-    /// Indices of the states a steady-state solve may change: the traction lags and the
-    /// drives' speeds and twists.
+    /// Indices of the states a steady-state solve may change: the traction lags, the drives'
+    /// speeds, twists and motor states, and the supplies' states.
     pub fn free_states(&self) -> Vec<usize> {
         let mut v: Vec<usize> = self.traction.iter().filter_map(|s| s.state).collect();
         for net in &self.networks {
             v.extend(net.omega0..net.omega0 + net.state_count());
         }
+        for sp in &self.supplies {
+            v.extend(sp.state0..sp.state0 + sp.supply.state_count());
+        }
         v
+    }
+
+    /// The DC-link voltage a motor sees at state y.
+    fn link_voltage(link: DcLink, y: &[f64]) -> f64 {
+        match link {
+            DcLink::None => 0.0,
+            DcLink::Fixed { voltage_v } => voltage_v,
+            DcLink::State { index } => y[index],
+        }
     }
 
     /// The initial state for a given front position and speed: drive nodes at the rolling
@@ -275,11 +362,23 @@ impl System {
         let mut y = vec![0.0; self.n];
         y[X] = x_m;
         y[V] = v_mps;
+        for sp in &self.supplies {
+            let n = sp.supply.state_count();
+            sp.supply.initial_state(&mut y[sp.state0..sp.state0 + n]);
+        }
         for net in &self.networks {
             if let Some(w) = net.wheels.first() {
                 for k in 0..net.nodes.len() {
                     y[net.omega0 + k] = v_mps / w.radius_m;
                 }
+            }
+            for pm in &net.motors {
+                let m = &pm.motor;
+                let omega_m = y[net.omega0 + m.node] * m.ratio;
+                let u_dc = Self::link_voltage(pm.link, &y);
+                let n = m.model.state_count();
+                m.model
+                    .initial_state(omega_m, m.torque_nm, u_dc, &mut y[pm.state0..pm.state0 + n]);
             }
         }
         y
@@ -288,6 +387,11 @@ impl System {
     /// Times where the right-hand side has a kink or a step in time.
     pub fn time_breakpoints(&self) -> Vec<f64> {
         let mut v: Vec<f64> = self.throttle.breakpoints().collect();
+        for net in &self.networks {
+            for pm in &net.motors {
+                v.extend(pm.motor.model.time_breakpoints());
+            }
+        }
         if self.has_adhesion_limits() || self.networks.iter().any(|n| !n.wheels.is_empty()) {
             v.extend(self.train.rail.time_breakpoints());
         }
@@ -317,11 +421,24 @@ impl System {
                 v.push(format!("{}_force_n", w.name));
                 v.push(format!("{}_slip_velocity_mps", w.name));
             }
-            for m in &net.motors {
+            for pm in &net.motors {
                 motor += 1;
-                v.push(format!("motor{motor}_torque_nm"));
-                v.push(format!("{}_torque_nm", m.name));
+                let k = format!("motor{motor}");
+                v.push(format!("{k}_torque_nm"));
+                v.push(format!("{}_torque_nm", pm.motor.name));
+                v.push(format!("{k}_speed_radps"));
+                v.push(format!("{k}_torque_command_nm"));
+                v.push(format!("{k}_input_power_w"));
+                if Self::is_electrical(pm) {
+                    v.push(format!("{k}_stator_current_a"));
+                    v.push(format!("{k}_stator_frequency_hz"));
+                    v.push(format!("{k}_stator_voltage_v"));
+                }
             }
+        }
+        for sp in &self.supplies {
+            v.push(format!("{}_dc_voltage_v", sp.name));
+            v.push(format!("{}_power_w", sp.name));
         }
         for i in 1..=self.axle_count() {
             for q in AXLE_SIGNALS {
@@ -329,6 +446,11 @@ impl System {
             }
         }
         v
+    }
+
+    /// Motors with an electrical model report stator current, frequency and voltage.
+    fn is_electrical(pm: &PlacedMotor) -> bool {
+        matches!(pm.motor.model, crate::motor::MotorModel::Induction(_))
     }
 
     /// Drives with wheels are the axles (wheelsets), numbered from 1 in the drives' order.
@@ -344,11 +466,20 @@ impl System {
         let net: usize = self
             .networks
             .iter()
-            .map(|n| n.nodes.len() + n.springs.len() + 2 * n.wheels.len() + 2 * n.motors.len())
+            .map(|n| {
+                n.nodes.len()
+                    + n.springs.len()
+                    + 2 * n.wheels.len()
+                    + n.motors
+                        .iter()
+                        .map(|m| 5 + 3 * usize::from(Self::is_electrical(m)))
+                        .sum::<usize>()
+            })
             .sum();
         BASE_SIGNALS.len()
             + usize::from(self.has_adhesion_limits())
             + net
+            + 2 * self.supplies.len()
             + AXLE_SIGNALS.len() * self.axle_count()
     }
 
@@ -434,14 +565,37 @@ impl System {
         let u = self.throttle(t, inputs);
         let f_units = self.traction(t, y, u, Some(dy));
         let v = y[V];
-        let (mut f_wheels, mut motor, mut damping, mut contact) =
-            (S::zero(), S::zero(), S::zero(), S::zero());
+        // The derivative slot of a dynamic DC link's voltage gathers its inverters' load.
+        for sp in &self.supplies {
+            if sp.supply.state_count() > 0 {
+                dy[sp.state0] = S::zero();
+            }
+        }
+        let zero = S::zero();
+        let (mut f_wheels, mut motor, mut damping, mut contact) = (zero, zero, zero, zero);
+        let (mut input, mut motor_loss, mut converter_loss) = (zero, zero, zero);
         for net in &self.networks {
             let p = net.rhs(y, v, self.site(t, y[X].re()), &inputs.motor_torque_nm, dy);
             f_wheels += p.traction_force;
             motor += p.motor;
             damping += p.damping;
             contact += p.contact;
+            input += p.input;
+            motor_loss += p.motor_loss;
+            converter_loss += p.converter_loss;
+        }
+        for sp in &self.supplies {
+            let n = sp.supply.state_count();
+            if n > 0 {
+                let load = dy[sp.state0];
+                let r = sp.supply.evaluate(
+                    &y[sp.state0..sp.state0 + n],
+                    load,
+                    &mut dy[sp.state0..sp.state0 + n],
+                );
+                input += r.line_w;
+                converter_loss += r.loss_w;
+            }
         }
         let forces = self.train.forces(y[X], v, f_units + f_wheels);
         dy[X] = v;
@@ -456,6 +610,23 @@ impl System {
         dy[l + 4] = motor;
         dy[l + 5] = damping;
         dy[l + 6] = contact;
+        dy[l + 7] = input;
+        dy[l + 8] = motor_loss;
+        dy[l + 9] = converter_loss;
+    }
+
+    /// Magnetic energy of the motors and energy of the DC links at state y [J].
+    pub fn electrical_energy(&self, y: &[f64]) -> f64 {
+        let motors: f64 = self.networks.iter().map(|n| n.magnetic_energy(y)).sum();
+        let links: f64 = self
+            .supplies
+            .iter()
+            .map(|sp| {
+                let n = sp.supply.state_count();
+                sp.supply.stored_energy(&y[sp.state0..sp.state0 + n])
+            })
+            .sum();
+        motors + links
     }
 
     /// Writes the signals of [`System::signal_names`] at (t, y) into `out`.
@@ -493,12 +664,38 @@ impl System {
                 out[k + 1] = slip;
                 k += 2;
             }
-            for j in 0..net.motors.len() {
-                let torque = inputs.motor_torque_nm[net.motor0 + j];
-                out[k] = torque;
-                out[k + 1] = torque;
-                k += 2;
+            for (j, pm) in net.motors.iter().enumerate() {
+                let o = net.motor_signals(j, t, y, &inputs.motor_torque_nm);
+                out[k] = o.torque_nm;
+                out[k + 1] = o.torque_nm;
+                out[k + 2] = y[net.omega0 + pm.motor.node] * pm.motor.ratio;
+                out[k + 3] = inputs.motor_torque_nm[net.motor0 + j];
+                out[k + 4] = o.input_w;
+                k += 5;
+                if Self::is_electrical(pm) {
+                    out[k] = o.stator_current_a;
+                    out[k + 1] = o.stator_frequency_hz;
+                    out[k + 2] = o.stator_voltage_v;
+                    k += 3;
+                }
             }
+        }
+        for (i, sp) in self.supplies.iter().enumerate() {
+            let n = sp.supply.state_count();
+            let x = &y[sp.state0..sp.state0 + n];
+            out[k] = sp.supply.dc_voltage(x);
+            // The load of the link: the inputs of its motors.
+            let mut load = 0.0;
+            for net in &self.networks {
+                for (j, pm) in net.motors.iter().enumerate() {
+                    if pm.motor.supply == Some(i) {
+                        load += net.motor_signals(j, t, y, &inputs.motor_torque_nm).input_w;
+                    }
+                }
+            }
+            let mut dx = [0.0; 3];
+            out[k + 1] = sp.supply.evaluate(x, load, &mut dx[..n]).line_w;
+            k += 2;
         }
         for net in self.networks.iter().filter(|n| !n.wheels.is_empty()) {
             let (mut f, mut slip, mut load) = (0.0, 0.0, 0.0);
