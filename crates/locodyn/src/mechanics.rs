@@ -4,8 +4,9 @@
 //! train's translation through the wheel-rail contact; motors, which apply a torque to a node.
 //! The user draws any topology; nothing is hard-wired.
 //!
-//! States: the angular speed ω of every node and the twist θ of every spring (twist
-//! coordinates keep the elastic states small and accurate, design notes). With
+//! States: the angular speed ω of every node, the twist θ of every spring (twist coordinates
+//! keep the elastic states small and accurate, design notes) and the states of the motors'
+//! models ([`crate::motor`]). With
 //! θ̇ = ω_a/n − ω_b for a spring of ratio n from node a to node b:
 //!
 //! ```text
@@ -15,7 +16,7 @@
 //! ```
 //!
 //! Energy: ½ J ω² per node, ½ k θ² per spring; dissipation c θ̇² per spring and F_w (ω r − v)
-//! per wheel; motor work T ω.
+//! per wheel; motor work T ω, drawn from the motor's electrical input less its losses.
 
 use crate::contact::{AxleRole, ContactLaw, RailCondition};
 use crate::motor::{MotorModel, MotorOutput};

@@ -109,7 +109,7 @@ fn ramp(t: f64, rise_s: f64) -> f64 {
 /// i_d = min(Ψr,rated/L_m, i_d,fw)  (or Λ/(√2 L_s) beyond it: maximum torque per volt)
 /// i_q,max = min(√(I² − i_d²), √(Λ² − L_s² i_d²)/(σ L_s))
 /// T_max = 3/2 p L_m²/L_r i_d i_q,max,  also ≤ P_max/|ω_m|
-/// i_q* = T*/(3/2 p L_m²/L_r i_d),  ω_slip* = R_r i_q*/(L_r i_d)
+/// i_q* = T*/(3/2 p L_m/L_r Ψr),  ω_slip* = R_r L_m i_q*/(L_r Ψr)   (Ψr of the current model)
 /// ```
 /// Rs is neglected in the limits (not in the machine); k = `voltage_margin` keeps room for the
 /// current loop.
@@ -321,7 +321,7 @@ impl MotorModel {
             MotorModel::Induction(d) => {
                 x[..4].fill(0.0);
                 if let InductionControl::FieldOriented(fo) = &d.control {
-                    let r = foc_references(d, fo, omega_m, 0.0, dc_voltage_v);
+                    let r = foc_references(d, fo, omega_m, 0.0, dc_voltage_v, 0.0);
                     x[0] = r.id;
                     x[2] = d.machine.magnetising_inductance_h * r.id;
                 }
@@ -377,6 +377,7 @@ fn foc_references<S: Real>(
     omega_m: S,
     command_nm: f64,
     dc_voltage_v: S,
+    rotor_flux_wb: S,
 ) -> FocReferences<S> {
     let m = &d.machine;
     let (ls, lr, lm, p) = (
@@ -411,11 +412,14 @@ fn foc_references<S: Real>(
         );
     }
     let t_ref = max(min(S::from(command_nm), t_max), -t_max);
-    let iq = t_ref / (id * kt);
+    // The torque current and the slip frequency use the rotor flux of the controller's current
+    // model, which with exact parameters is the machine's (kept off zero before it is built).
+    let flux = max(rotor_flux_wb, S::from(0.05 * fo.rated_rotor_flux_wb));
+    let iq = t_ref / (flux * (kt / lm));
     FocReferences {
         id,
         iq,
-        slip_speed: iq * m.rotor_resistance_ohm / (id * lr),
+        slip_speed: iq * (m.rotor_resistance_ohm * lm / lr) / flux,
     }
 }
 
@@ -433,7 +437,7 @@ fn field_oriented<S: Real>(
     dx: &mut [S],
 ) -> MotorOutput<S> {
     let m = &d.machine;
-    let r = foc_references(d, fo, omega_m, command_nm, dc_voltage_v);
+    let r = foc_references(d, fo, omega_m, command_nm, dc_voltage_v, x[2]);
     let i_s = [x[0], x[1]];
     let psi_r = [x[2], x[3]];
     let frame = omega_m * m.pole_pairs + r.slip_speed;
@@ -512,8 +516,10 @@ mod tests {
         let model = MotorModel::Induction(d.clone());
         let u_dc = 3000.0;
         for &(omega_m, command) in &[(50.0, 2000.0), (300.0, 2000.0), (600.0, 4000.0)] {
-            let r = foc_references(&d, &fo, omega_m, command, u_dc);
-            let x = [r.id, r.iq, d.machine.magnetising_inductance_h * r.id, 0.0];
+            let flux = foc_references(&d, &fo, omega_m, command, u_dc, 0.0).id
+                * d.machine.magnetising_inductance_h;
+            let r = foc_references(&d, &fo, omega_m, command, u_dc, flux);
+            let x = [r.id, r.iq, flux, 0.0];
             let mut dx = [0.0; 4];
             let out = model.evaluate(0.0, &x, omega_m, command, u_dc, &mut dx);
             assert!(dx.iter().all(|v| v.abs() < 1e-6), "{dx:?}");
