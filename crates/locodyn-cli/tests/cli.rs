@@ -584,3 +584,26 @@ fn irregularity_writes_the_columns_with_the_class_variance() {
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
 }
+
+/// Every shipped scenario and benchmark file passes `locodyn check`.
+#[test]
+fn every_shipped_scenario_checks() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut n = 0;
+    for dir in ["scenarios", "benchmarks"] {
+        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let o = locodyn().arg("check").arg(&path).output().unwrap();
+                assert!(
+                    o.status.success(),
+                    "{}: {}",
+                    path.display(),
+                    String::from_utf8_lossy(&o.stderr)
+                );
+                n += 1;
+            }
+        }
+    }
+    assert!(n >= 12, "only {n} scenario files found");
+}

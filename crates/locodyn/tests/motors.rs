@@ -266,4 +266,60 @@ fn motor_input_errors_say_what_and_where() {
         "stator_resistance = \"0.03876 H\"",
     ));
     assert!(e.contains("Ohm"), "{e}");
+    let e = error_of(&format!(
+        "{text}\n[controllers.wsc]\ntype = \"combined_correction\"\nsample_period = \"1 ms\"\nmotor = \"motor1\"\nspeed_node = \"wheel1a\"\nradius = \"0.55 m\"\n"
+    ));
+    assert!(
+        e.contains("open-loop V/f control and takes no torque command"),
+        "{e}"
+    );
+}
+
+/// SD1 with its ideal motor replaced by a field-oriented induction motor on a 3 kV link: the
+/// combined-correction controller's torque command reaches the wheels through the machine (the
+/// shaft torque follows the command within the current loop's lag), the controller still sees
+/// and corrects the slip of the adhesion drop, and the ledger closes.
+#[test]
+fn slip_controller_commands_a_field_oriented_motor() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/sd1.toml"
+    ))
+    .unwrap();
+    let machine = FOC_AC
+        .split("[motor_types.eu11_asm]")
+        .nth(1)
+        .unwrap()
+        .replace("supply = \"line\"", "supply = \"link\"")
+        .replace("max_power = \"0.4 MW\"\n", "");
+    let text = text.replace(
+        "motors = [{ name = \"motor\", node = \"rotor\", ratio = 3.65, torque = \"8904.1096 N*m\" }]",
+        "motors = [{ name = \"motor\", node = \"rotor\", ratio = 3.65, torque = \"8904.1096 N*m\", type = \"asm\" }]",
+    ) + &format!(
+        "\n[supplies.link]\ntype = \"dc\"\nvoltage = \"3000 V\"\n\n[motor_types.asm]{machine}"
+    );
+    let sc = load(&text, &["solver.rtol=1e-6", "solver.atol=1e-8"]);
+    let r = run(&sc);
+    let (command, torque) = (
+        column(&r, "motor1_torque_command_nm"),
+        column(&r, "motor1_torque_nm"),
+    );
+    // The command moves at most 10 000 N m/s; a 2 ms current loop lags it by at most 20 N m,
+    // plus the 1 ms hold of the controller's samples.
+    let worst = command
+        .iter()
+        .zip(torque)
+        .map(|(c, t)| (c - t).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 40.0,
+        "shaft torque departs {worst} N m from the command"
+    );
+    assert!(
+        r.transitions.iter().any(|t| t.to == "REDUCE"),
+        "the controller never reduced the torque"
+    );
+    let v_end = *column(&r, "v_mps").last().unwrap();
+    assert!((v_end - 16.4).abs() < 0.3, "{v_end}");
+    ledger_closes(&r, 1e-5);
 }

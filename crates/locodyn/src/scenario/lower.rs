@@ -1829,7 +1829,27 @@ fn lower_controllers(
                 None
             }
         };
-        let motor = name_of(l, &c.motor, "motor", &motors, "motor");
+        let mut motor = name_of(l, &c.motor, "motor", &motors, "motor");
+        if let (Some(name), Some(s)) = (&motor, &c.motor) {
+            let open_loop = drives.iter().flat_map(|d| d.motors.iter()).any(|m| {
+                &m.name == name
+                    && matches!(
+                        m.model,
+                        crate::motor::MotorModel::Induction(crate::motor::InductionDrive {
+                            control: crate::motor::InductionControl::VoltsPerHertz(_),
+                            ..
+                        })
+                    )
+            });
+            if open_loop {
+                l.err(
+                    s.span(),
+                    format!("`{}`: motor `{name}` is under open-loop V/f control and takes no torque command", f("motor")),
+                    Some("give its motor type `control = \"field_oriented\"`, or use a torque-source or ideal motor".into()),
+                );
+                motor = None;
+            }
+        }
         let node = name_of(l, &c.speed_node, "speed_node", &nodes, "node");
         let radius = l.required(&c.radius, Expect::LENGTH, &f("radius"), at.clone());
         let reference = match &c.reference {
