@@ -7,6 +7,7 @@
 
 pub mod analysis;
 pub mod contact;
+pub mod coupler;
 pub mod interp;
 pub mod irregularity;
 pub mod mechanics;

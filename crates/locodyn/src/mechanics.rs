@@ -101,6 +101,9 @@ pub struct Network {
     pub motors: Vec<PlacedMotor>,
     /// The contact law of the wheels (the scenario requires one when there are wheels).
     pub contact: Option<ContactLaw>,
+    /// The vehicle (consist position from 0) that carries the drive; its wheels' offsets are
+    /// measured from that vehicle's front.
+    pub vehicle: usize,
     /// Index of the first node speed; node k is at omega0 + k.
     pub omega0: usize,
     /// Index of the first twist; spring k is at theta0 + k.

@@ -55,6 +55,7 @@ pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
             "converter_loss_j": l.converter_loss_j,
             "electrical_energy_change_j": l.electrical_energy_change_j,
             "electrical_residual_j": l.electrical_residual_j,
+            "coupler_work_j": l.coupler_work_j,
             "residual_j": l.residual_j,
             "gravity_work_plus_potential_change_j": l.gravity_consistency_j,
         },

@@ -208,47 +208,62 @@ impl PointMassTrain {
             .filter_map(|(i, v)| v.traction.as_ref().map(|t| (i, t)))
     }
 
-    /// The forces at front position x and speed v, with the given total tractive force.
+    /// The resistance, curve resistance and gravity of vehicle i with its front at `front` and
+    /// speed v (traction zero).
     #[inline]
-    pub fn forces<S: Real>(&self, x: S, v: S, traction: S) -> TrainForces<S> {
+    pub fn vehicle_forces<S: Real>(&self, i: usize, front: S, v: S) -> TrainForces<S> {
         let g = self.g;
+        let veh = &self.vehicles[i];
         let speed = v.abs();
         let sigma = (v / self.standstill_speed_mps).tanh();
-        let mut gravity = S::zero();
-        let mut resistance = S::zero();
-        let mut curve_specific_weight = 0.0;
-        for (veh, off) in self.vehicles.iter().zip(&self.offsets_m) {
-            let front = x - *off;
-            let rear = front - veh.length_m;
-            gravity += (self.track.elevation(front) - self.track.elevation(rear))
-                * (veh.mass_kg * g / veh.length_m);
-            let mut r = veh.resistance.force(speed, g);
-            if let Some(s) = &veh.starting_resistance {
-                r += s.force(speed, veh.mass_kg, g);
-            }
-            resistance += r;
-            curve_specific_weight +=
-                self.curve_resistance.mean(front.re(), veh.length_m) * veh.mass_kg * g;
+        let rear = front - veh.length_m;
+        let gravity = (self.track.elevation(front) - self.track.elevation(rear))
+            * (veh.mass_kg * g / veh.length_m);
+        let mut r = veh.resistance.force(speed, g);
+        if let Some(s) = &veh.starting_resistance {
+            r += s.force(speed, veh.mass_kg, g);
         }
+        // The curve resistance depends on x only through the curvature, whose derivative along
+        // the track is not carried into the Jacobian (it is tiny against the others).
+        let curve = self.curve_resistance.mean(front.re(), veh.length_m) * veh.mass_kg * g;
         TrainForces {
-            traction,
-            resistance: resistance * sigma,
-            // The curve resistance depends on x only through the curvature, whose derivative
-            // along the track is not carried into the Jacobian (it is tiny against the others).
-            curve_resistance: sigma * curve_specific_weight,
+            traction: S::zero(),
+            resistance: r * sigma,
+            curve_resistance: sigma * curve,
             gravity,
         }
     }
 
-    /// Potential energy m g × mean elevation, summed over the vehicles [J].
+    /// The forces on the rigid train at front position x and speed v, with the given total
+    /// tractive force.
+    #[inline]
+    pub fn forces<S: Real>(&self, x: S, v: S, traction: S) -> TrainForces<S> {
+        let mut total = TrainForces {
+            traction,
+            resistance: S::zero(),
+            curve_resistance: S::zero(),
+            gravity: S::zero(),
+        };
+        for (i, off) in self.offsets_m.iter().enumerate() {
+            let f = self.vehicle_forces(i, x - *off, v);
+            total.resistance += f.resistance;
+            total.curve_resistance += f.curve_resistance;
+            total.gravity += f.gravity;
+        }
+        total
+    }
+
+    /// Potential energy m g × mean elevation, summed over the vehicles of the rigid train [J].
     pub fn potential_energy(&self, x: f64) -> f64 {
-        self.vehicles
-            .iter()
-            .zip(&self.offsets_m)
-            .map(|(veh, off)| {
-                veh.mass_kg * self.g * self.track.mean_elevation(x - off, veh.length_m)
-            })
+        (0..self.vehicles.len())
+            .map(|i| self.vehicle_potential_energy(i, x - self.offsets_m[i]))
             .sum()
+    }
+
+    /// Potential energy of vehicle i with its front at `front` [J].
+    pub fn vehicle_potential_energy(&self, i: usize, front: f64) -> f64 {
+        let veh = &self.vehicles[i];
+        veh.mass_kg * self.g * self.track.mean_elevation(front, veh.length_m)
     }
 
     /// Kinetic energy including the rotating masses [J].

@@ -1,6 +1,7 @@
 //! From the file's serde types to the validated SI scenario, collecting every error with its
 //! location, expected unit and, where it helps, a suggestion.
 
+mod couplers;
 mod motors;
 
 use std::collections::BTreeMap;
@@ -1078,6 +1079,7 @@ fn lower_train(
     l: &mut Lower,
     raw: &RawScenario,
     vehicles: &BTreeMap<String, Vehicle>,
+    coupler_types: Option<&BTreeMap<String, crate::coupler::Coupler>>,
 ) -> Option<TrainSpec> {
     let t = &raw.train;
     let mut list = Vec::new();
@@ -1124,6 +1126,99 @@ fn lower_train(
         );
         ok = false;
     }
+    // Couplers: one type for all, then the per-position changes.
+    let coupler_named = |l: &mut Lower, s: &SStr| -> Option<crate::coupler::Coupler> {
+        let types = coupler_types?;
+        let n = s.get().trim();
+        let found = types.get(n).cloned();
+        if found.is_none() {
+            let help = nearest(n, types.keys().map(|k| k.as_str()), 2)
+                .map(|s| format!("did you mean `{s}`?"))
+                .or_else(|| Some("define it as [couplers.<name>]".into()));
+            l.err(s.span(), format!("no coupler type `{n}`"), help);
+        }
+        found
+    };
+    let mut couplers = Vec::new();
+    if let Some(c) = &t.coupler {
+        match coupler_named(l, c) {
+            Some(k) if list.len() >= 2 => couplers = vec![k; list.len() - 1],
+            Some(_) => {
+                l.err(
+                    c.span(),
+                    "train.coupler: a train of one vehicle has no couplers",
+                    None,
+                );
+                ok = false;
+            }
+            None => ok = false,
+        }
+    }
+    for p in &t.positions {
+        if let Some(name) = &p.vehicle {
+            let Some(r) = couplers::positions(l, &p.at, list.len(), "vehicle") else {
+                ok = false;
+                continue;
+            };
+            match vehicles.get(name.get().trim()) {
+                Some(v) => {
+                    for i in r {
+                        list[i] = v.clone();
+                    }
+                }
+                None => {
+                    ok = false;
+                    if !raw.vehicles.contains_key(name.get().trim()) {
+                        let help = nearest(
+                            name.get().trim(),
+                            raw.vehicles.keys().map(|k| k.as_str()),
+                            2,
+                        )
+                        .map(|s| format!("did you mean `{s}`?"));
+                        l.err(
+                            name.span(),
+                            format!(
+                                "unknown vehicle type `{}` in train.positions",
+                                name.get().trim()
+                            ),
+                            help,
+                        );
+                    }
+                }
+            }
+        }
+        if let Some(name) = &p.coupler {
+            if couplers.is_empty() {
+                l.err(
+                    name.span(),
+                    "train.positions: a coupler change needs `train.coupler` (the train is rigid without it)",
+                    None,
+                );
+                ok = false;
+                continue;
+            }
+            let Some(r) = couplers::positions(l, &p.at, couplers.len(), "coupler") else {
+                ok = false;
+                continue;
+            };
+            match coupler_named(l, name) {
+                Some(k) => {
+                    for j in r {
+                        couplers[j] = k.clone();
+                    }
+                }
+                None => ok = false,
+            }
+        }
+        if p.vehicle.is_none() && p.coupler.is_none() {
+            l.err(
+                p.at.span(),
+                "train.positions: say what changes there, `vehicle` or `coupler`",
+                None,
+            );
+            ok = false;
+        }
+    }
     let x0 = l.opt(
         &t.initial_position,
         Expect::LENGTH,
@@ -1160,6 +1255,7 @@ fn lower_train(
         initial_speed_mps: v0?,
         curve_resistance: law?,
         standstill_speed_mps: v_std?,
+        couplers,
     })
 }
 
@@ -1175,6 +1271,7 @@ fn lower_drives(
     raw: &BTreeMap<String, RawDrive>,
     has_contact: bool,
     types: Option<&BTreeMap<String, motors::MotorType>>,
+    vehicle_count: usize,
 ) -> Option<Vec<DriveSpec>> {
     use crate::mechanics::{Motor, Node, Spring, Wheel};
     let mut out = Vec::new();
@@ -1357,7 +1454,31 @@ fn lower_drives(
                 _ => ok = false,
             }
         }
+        let vehicle = match &d.vehicle {
+            None => Some(0),
+            Some(v) => {
+                let n = *v.get();
+                if n >= 1 && (n as usize) <= vehicle_count {
+                    Some(n as usize - 1)
+                } else {
+                    l.err(
+                        v.span(),
+                        format!(
+                            "`{}`: the train has {vehicle_count} vehicles; give a position from 1",
+                            f("vehicle")
+                        ),
+                        None,
+                    );
+                    None
+                }
+            }
+        };
+        let Some(vehicle) = vehicle else {
+            ok = false;
+            continue;
+        };
         out.push(DriveSpec {
+            vehicle,
             name: dname.clone(),
             nodes,
             springs,
@@ -2080,13 +2201,20 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
             vehicles.insert(name.clone(), veh);
         }
     }
-    let train = lower_train(l, raw, &vehicles);
+    let coupler_types = couplers::lower_couplers(l, &raw.couplers);
+    let train = lower_train(l, raw, &vehicles, coupler_types.as_ref());
     let track = lower_track(l, &raw.track, train.as_ref().map(|t| t.curve_resistance));
     let rail = lower_rail(l, &raw.rail);
     let supplies = motors::lower_supplies(l, &raw.supplies);
     let motor_types =
         motors::lower_motor_types(l, &raw.motor_types, supplies.as_deref().unwrap_or(&[]));
-    let drives = lower_drives(l, &raw.drives, raw.contact.is_some(), motor_types.as_ref());
+    let drives = lower_drives(
+        l,
+        &raw.drives,
+        raw.contact.is_some(),
+        motor_types.as_ref(),
+        train.as_ref().map_or(usize::MAX, |t| t.vehicles.len()),
+    );
     let curve = match (&train, &track) {
         (Some(t), Some(tr)) => lower_curve_section(l, &raw.curve, &vehicles, t, tr),
         _ => None,

@@ -35,6 +35,8 @@ pub struct TrainSpec {
     pub curve_resistance: CurveResistanceLaw,
     /// Speed scale of the standstill regularisation of resistances [m/s].
     pub standstill_speed_mps: f64,
+    /// Coupler j joins vehicles j and j + 1; empty: a rigid train.
+    pub couplers: Vec<crate::coupler::Coupler>,
 }
 
 /// A piecewise-linear function of time, constant before the first and after the last point.
@@ -227,6 +229,8 @@ pub struct OutputSettings {
 #[derive(Clone, Debug, PartialEq)]
 pub struct DriveSpec {
     pub name: String,
+    /// The consist position (from 0) of the vehicle carrying the drive.
+    pub vehicle: usize,
     pub nodes: Vec<crate::mechanics::Node>,
     pub springs: Vec<crate::mechanics::Spring>,
     pub wheels: Vec<crate::mechanics::Wheel>,

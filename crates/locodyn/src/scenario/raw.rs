@@ -309,6 +309,8 @@ pub struct RawSupply {
 #[derive(Clone, Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawDrive {
+    /// The consist position (from 1) of the vehicle that carries the drive (default 1).
+    pub vehicle: Option<Sp<i64>>,
     pub nodes: Vec<RawNode>,
     #[serde(default)]
     pub springs: Vec<RawSpring>,
@@ -454,6 +456,48 @@ pub struct RawTrain {
     pub curve_resistance: Option<SStr>,
     /// Speed scale of the standstill regularisation of resistances (default 0.01 m/s).
     pub standstill_speed: Option<Q>,
+    /// A [couplers] name: every vehicle gets one longitudinal DOF, coupled by this coupler.
+    /// Without it the train is one rigid mass.
+    pub coupler: Option<SStr>,
+    /// Per-position changes: `{ at = 17, vehicle = "empty" }`, `{ at = "3-5", coupler = "stiff" }`
+    /// (vehicles counted from 1 at the front; coupler j joins vehicles j and j + 1).
+    #[serde(default)]
+    pub positions: Vec<RawPosition>,
+}
+
+/// A consist position or range.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum RawAt {
+    Number(i64),
+    Text(String),
+}
+
+/// A change at consist positions.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawPosition {
+    pub at: Sp<RawAt>,
+    pub vehicle: Option<SStr>,
+    pub coupler: Option<SStr>,
+}
+
+/// A coupler with its draft gears: a `preset` ("aar_standard", "russian_sh1", "mt2"), a linear
+/// `stiffness`, or `loading` and `unloading` curves as [[stroke, force], ...] beyond the
+/// `slack`; `travel` (default: the loading curve's last stroke), `locked_stiffness`,
+/// `damping`, `switch_speed`. Keys given with a preset replace the preset's.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawCoupler {
+    pub preset: Option<SStr>,
+    pub stiffness: Option<Q>,
+    pub slack: Option<Q>,
+    pub travel: Option<Q>,
+    pub loading: Option<Sp<Vec<[Q; 2]>>>,
+    pub unloading: Option<Sp<Vec<[Q; 2]>>>,
+    pub locked_stiffness: Option<Q>,
+    pub damping: Option<Q>,
+    pub switch_speed: Option<Q>,
 }
 
 /// A section of constant gradient from `from` to the next section.
@@ -612,6 +656,9 @@ pub struct RawScenario {
     /// Supplies of the inverters by name.
     #[serde(default)]
     pub supplies: BTreeMap<String, RawSupply>,
+    /// Coupler types by name, used by [train].
+    #[serde(default)]
+    pub couplers: BTreeMap<String, RawCoupler>,
     #[serde(default)]
     pub driver: RawDriver,
     /// Discrete controllers by name.

@@ -4,14 +4,15 @@
 //! − D_resistance − D_curve − D_dampers − D_contact − D_motors − D_converters, where E_electrical
 //! is the energy drawn from lines, catenaries and DC links (an ideal motor's work counts as its
 //! input) and ΔE_electric the change of the motors' magnetic and the DC links' capacitor
-//! energy. The electrical side closes on its own too: E_electrical = W_motor + D_motors +
+//! energy. W_couplers, the energy the couplers take up (their elastic energy and the draft gears'
+//! hysteresis), is a sink like the dissipations. The electrical side closes on its own too: E_electrical = W_motor + D_motors +
 //! D_converters + ΔE_electric. The work and dissipation
 //! terms are quadratures integrated with the dynamics and the energies are evaluated from the
 //! initial and final states (E_pot from the track's elevation, not from the integrated gravity
 //! work, so the balance checks the integration). The integrated gravity work is reported too; it
 //! must equal −ΔE_pot.
 
-use super::system::{LedgerTerm, System, V, X};
+use super::system::{LedgerTerm, System};
 
 /// Work, dissipation and energy changes of a run [J].
 #[derive(Clone, Debug, PartialEq)]
@@ -36,6 +37,8 @@ pub struct EnergyLedger {
     pub electrical_energy_change_j: f64,
     /// E_electrical − W_motor − D_motors − D_converters − ΔE_electric.
     pub electrical_residual_j: f64,
+    /// Energy taken up by the couplers (elastic and hysteresis) [J].
+    pub coupler_work_j: f64,
     /// ΔE_kin + ΔE_pot − W_traction + D_resistance + D_curve.
     pub residual_j: f64,
     /// |residual| divided by the largest term of the balance.
@@ -47,9 +50,8 @@ pub struct EnergyLedger {
 impl EnergyLedger {
     pub fn new(system: &System, y0: &[f64], y1: &[f64]) -> EnergyLedger {
         let q = |term: LedgerTerm| y1[system.ledger_index(term)] - y0[system.ledger_index(term)];
-        let train = &system.train;
-        let dkin = train.kinetic_energy(y1[V]) - train.kinetic_energy(y0[V]);
-        let dpot = train.potential_energy(y1[X]) - train.potential_energy(y0[X]);
+        let dkin = system.kinetic_energy(y1) - system.kinetic_energy(y0);
+        let dpot = system.potential_energy(y1) - system.potential_energy(y0);
         let w_t = q(LedgerTerm::TractionWork);
         let d_r = q(LedgerTerm::ResistanceDissipation);
         let d_c = q(LedgerTerm::CurveDissipation);
@@ -67,11 +69,18 @@ impl EnergyLedger {
         let e_in = q(LedgerTerm::ElectricalInput);
         let d_m = q(LedgerTerm::MotorLoss);
         let d_v = q(LedgerTerm::ConverterLoss);
+        let w_c = q(LedgerTerm::CouplerWork);
         let delec = system.electrical_energy(y1) - system.electrical_energy(y0);
-        let residual =
-            dkin + dpot + drot + dela + delec - w_t - e_in + d_r + d_c + d_d + d_k + d_m + d_v;
+        let residual = dkin + dpot + drot + dela + delec - w_t - e_in
+            + d_r
+            + d_c
+            + d_d
+            + d_k
+            + d_m
+            + d_v
+            + w_c;
         let largest = [
-            dkin, dpot, drot, dela, delec, w_t, e_in, w_m, d_r, d_c, d_d, d_k, d_m, d_v,
+            dkin, dpot, drot, dela, delec, w_t, e_in, w_m, d_r, d_c, d_d, d_k, d_m, d_v, w_c,
         ]
         .iter()
         .fold(0.0f64, |a, b| a.max(b.abs()));
@@ -92,6 +101,7 @@ impl EnergyLedger {
             converter_loss_j: d_v,
             electrical_energy_change_j: delec,
             electrical_residual_j: e_in - w_m - d_m - d_v - delec,
+            coupler_work_j: w_c,
             residual_j: residual,
             balance_rel_error: if largest > 0.0 {
                 residual.abs() / largest

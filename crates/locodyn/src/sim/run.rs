@@ -312,6 +312,8 @@ struct Recorder {
     selected: Vec<usize>,
     series: TimeSeries,
     scratch: Vec<f64>,
+    /// A derivative evaluation for the signals.
+    derivatives: Vec<f64>,
     interval: f64,
     next_index: u64,
 }
@@ -322,6 +324,7 @@ impl Recorder {
         wanted: Option<&[Located<String>]>,
         interval: f64,
         capacity: usize,
+        states: usize,
     ) -> Result<Recorder, SetupError> {
         let selected: Vec<usize> = match wanted {
             None => (0..all_names.len()).collect(),
@@ -355,6 +358,7 @@ impl Recorder {
             .collect();
         Ok(Recorder {
             scratch: vec![0.0; all_names.len()],
+            derivatives: vec![0.0; states],
             selected,
             series: TimeSeries { names, columns },
             interval,
@@ -369,7 +373,13 @@ impl Recorder {
     fn push(&mut self, system: &System, controllers: &Controllers, t: f64, y: &[f64]) {
         let inputs = controllers.inputs();
         let nb = system.signal_count();
-        system.signals(t, y, &inputs, &mut self.scratch[..nb]);
+        system.signals(
+            t,
+            y,
+            &inputs,
+            &mut self.scratch[..nb],
+            &mut self.derivatives,
+        );
         controllers.signals(&mut self.scratch[nb..]);
         for (col, &i) in self.series.columns.iter_mut().zip(&self.selected) {
             col.push(self.scratch[i]);
@@ -416,6 +426,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
         sc.output.signals.as_deref(),
         sc.output.interval_s,
         capacity,
+        system.len(),
     )?;
 
     let clock = Instant::now();

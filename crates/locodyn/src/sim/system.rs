@@ -5,6 +5,7 @@
 //! curve resistance, work of gravity), integrated by the same solver as the dynamics so that the
 //! ledger closes to the integration tolerance.
 
+use crate::coupler::Coupler;
 use crate::mechanics::{DcLink, Network, PlacedMotor, WheelSite};
 use crate::motor::supply::Supply;
 use crate::real::Real;
@@ -40,10 +41,12 @@ pub enum LedgerTerm {
     MotorLoss,
     /// ∫ P_loss dt in inverters, four-quadrant converters and transformers.
     ConverterLoss,
+    /// ∫ F ẋ dt into the couplers (their elastic energy and their draft gears' hysteresis).
+    CouplerWork,
 }
 
 impl LedgerTerm {
-    pub const ALL: [LedgerTerm; 10] = [
+    pub const ALL: [LedgerTerm; 11] = [
         LedgerTerm::TractionWork,
         LedgerTerm::ResistanceDissipation,
         LedgerTerm::CurveDissipation,
@@ -54,6 +57,7 @@ impl LedgerTerm {
         LedgerTerm::ElectricalInput,
         LedgerTerm::MotorLoss,
         LedgerTerm::ConverterLoss,
+        LedgerTerm::CouplerWork,
     ];
     pub fn key(self) -> &'static str {
         match self {
@@ -67,6 +71,7 @@ impl LedgerTerm {
             LedgerTerm::ElectricalInput => "electrical_input_j",
             LedgerTerm::MotorLoss => "motor_loss_j",
             LedgerTerm::ConverterLoss => "converter_loss_j",
+            LedgerTerm::CouplerWork => "coupler_work_j",
         }
     }
 }
@@ -95,6 +100,16 @@ pub struct PlacedSupply {
     pub state0: usize,
 }
 
+/// A train of coupled vehicles, one longitudinal DOF each: vehicle i > 0 has its speed at
+/// `speed0 + i − 1` (vehicle 0's is [`V`]), coupler j between vehicles j and j + 1 its stroke at
+/// `stroke0 + j`; vehicle i + 1's front is L_i + x_j behind vehicle i's.
+#[derive(Clone, Debug)]
+pub struct Chain {
+    pub couplers: Vec<Coupler>,
+    pub speed0: usize,
+    pub stroke0: usize,
+}
+
 /// The continuous-time system of a scenario.
 #[derive(Clone, Debug)]
 pub struct System {
@@ -103,6 +118,8 @@ pub struct System {
     pub networks: Vec<Network>,
     /// The DC links, their states after the networks'.
     pub supplies: Vec<PlacedSupply>,
+    /// The coupled vehicles, if the train has couplers (otherwise it is one rigid mass).
+    pub chain: Option<Chain>,
     traction: Vec<TractionSlot>,
     throttle: Schedule,
     ledger_start: usize,
@@ -151,6 +168,23 @@ impl System {
         );
         let mut state_names = vec!["x_m".to_string(), "v_mps".to_string()];
         let mut nominal = vec![1.0, 1.0];
+        let chain = (!t.couplers.is_empty()).then(|| {
+            let speed0 = state_names.len();
+            for i in 2..=train.vehicles.len() {
+                state_names.push(format!("vehicle{i}_speed_mps"));
+                nominal.push(1.0);
+            }
+            let stroke0 = state_names.len();
+            for j in 1..train.vehicles.len() {
+                state_names.push(format!("coupler{j}_stroke_m"));
+                nominal.push(1e-2);
+            }
+            Chain {
+                couplers: t.couplers.clone(),
+                speed0,
+                stroke0,
+            }
+        });
         let mut traction = Vec::new();
         for (i, tc) in train.traction_units() {
             let state = (tc.response_time_s > 0.0).then(|| {
@@ -224,6 +258,7 @@ impl System {
                 wheels: d.wheels.clone(),
                 motors,
                 contact: sc.contact.clone(),
+                vehicle: d.vehicle,
                 omega0,
                 theta0,
                 motor0,
@@ -247,6 +282,7 @@ impl System {
             train,
             networks,
             supplies,
+            chain,
             traction,
             throttle: sc.driver.throttle.clone(),
             ledger_start,
@@ -312,7 +348,17 @@ impl System {
     /// effective mass of the train's speed; 1/nominal² for any other state.
     pub fn energy_weight(&self, i: usize) -> f64 {
         if i == V {
-            return self.train.effective_mass_kg;
+            return match &self.chain {
+                None => self.train.effective_mass_kg,
+                Some(_) => self.train.vehicles[0].mass_kg + self.train.vehicles[0].rotating_mass_kg,
+            };
+        }
+        if let Some(c) = &self.chain {
+            let nv = self.train.vehicles.len();
+            if (c.speed0..c.speed0 + nv - 1).contains(&i) {
+                let veh = &self.train.vehicles[i - c.speed0 + 1];
+                return veh.mass_kg + veh.rotating_mass_kg;
+            }
         }
         for net in &self.networks {
             if (net.omega0..net.omega0 + net.nodes.len()).contains(&i) {
@@ -338,6 +384,11 @@ impl System {
     /// speeds, twists and motor states, and the supplies' states.
     pub fn free_states(&self) -> Vec<usize> {
         let mut v: Vec<usize> = self.traction.iter().filter_map(|s| s.state).collect();
+        if let Some(c) = &self.chain {
+            let nv = self.train.vehicles.len();
+            v.extend(c.speed0..c.speed0 + nv - 1);
+            v.extend(c.stroke0..c.stroke0 + nv - 1);
+        }
         for net in &self.networks {
             v.extend(net.omega0..net.omega0 + net.state_count());
         }
@@ -362,6 +413,11 @@ impl System {
         let mut y = vec![0.0; self.n];
         y[X] = x_m;
         y[V] = v_mps;
+        if let Some(c) = &self.chain {
+            for i in 1..self.train.vehicles.len() {
+                y[c.speed0 + i - 1] = v_mps;
+            }
+        }
         for sp in &self.supplies {
             let n = sp.supply.state_count();
             sp.supply.initial_state(&mut y[sp.state0..sp.state0 + n]);
@@ -445,6 +501,15 @@ impl System {
                 v.push(format!("axle{i}_{q}"));
             }
         }
+        if let Some(c) = &self.chain {
+            for i in 2..=self.train.vehicles.len() {
+                v.push(format!("vehicle{i}_speed_mps"));
+            }
+            for j in 1..=c.couplers.len() {
+                v.push(format!("coupler{j}_force_n"));
+                v.push(format!("coupler{j}_stroke_m"));
+            }
+        }
         v
     }
 
@@ -481,6 +546,10 @@ impl System {
             + net
             + 2 * self.supplies.len()
             + AXLE_SIGNALS.len() * self.axle_count()
+            + self
+                .chain
+                .as_ref()
+                .map_or(0, |c| self.train.vehicles.len() - 1 + 2 * c.couplers.len())
     }
 
     /// Where the wheels run at time t with the train's front at x.
@@ -494,23 +563,36 @@ impl System {
         }
     }
 
-    /// Σ of the drives' wheel forces on the train [N].
+    /// The state index of vehicle i's speed ([`V`] for every vehicle of a rigid train).
     #[inline]
-    fn wheel_forces<S: Real>(&self, t: f64, y: &[S]) -> S {
-        let mut f = S::zero();
-        for net in &self.networks {
-            for k in 0..net.wheels.len() {
-                f += net.wheel_force(k, y, y[V], self.site(t, y[X].re())).0;
+    pub fn vehicle_speed_index(&self, i: usize) -> usize {
+        match &self.chain {
+            Some(c) if i > 0 => c.speed0 + i - 1,
+            _ => V,
+        }
+    }
+
+    /// The front position of vehicle i: x − offset_i, less the strokes of the couplers ahead.
+    #[inline]
+    pub fn vehicle_front<S: Real>(&self, y: &[S], i: usize) -> S {
+        let mut front = y[X] - self.train.offsets_m[i];
+        if let Some(c) = &self.chain {
+            for j in 0..i {
+                front -= y[c.stroke0 + j];
             }
         }
-        f
+        front
     }
 
     /// Total adhesion limit [N] of the units that have one.
     fn adhesion_limit_total(&self, t: f64, y: &[f64]) -> f64 {
         self.traction
             .iter()
-            .filter_map(|s| self.train.adhesion_limit(s.vehicle, t, y[X], y[V]))
+            .filter_map(|s| {
+                let x = self.vehicle_front(y, s.vehicle) + self.train.offsets_m[s.vehicle];
+                let v = y[self.vehicle_speed_index(s.vehicle)];
+                self.train.adhesion_limit(s.vehicle, t, x, v)
+            })
             .sum()
     }
 
@@ -523,60 +605,109 @@ impl System {
             .clamp(0.0, 1.0)
     }
 
-    /// Total tractive force; writes the lag states' derivatives when `dy` is given.
+    /// The force of traction unit `slot` at throttle u; writes its lag's derivative when `dy`
+    /// is given.
     #[inline]
-    fn traction<S: Real>(&self, t: f64, y: &[S], u: f64, mut dy: Option<&mut [S]>) -> S {
-        let v = y[V];
-        let mut total = S::zero();
-        for slot in &self.traction {
-            let tc = self.train.vehicles[slot.vehicle]
-                .traction
-                .as_ref()
-                .expect("slot of a traction unit");
-            let mut available = tc.available(v);
-            if let Some(limit) = self.train.adhesion_limit(slot.vehicle, t, y[X].re(), v) {
-                available = crate::real::min(available, limit);
-            }
-            let command = available * u;
-            match slot.state {
-                Some(i) => {
-                    if let Some(dy) = dy.as_deref_mut() {
-                        dy[i] = (command - y[i]) / tc.response_time_s;
-                    }
-                    total += y[i];
+    fn unit_force<S: Real>(
+        &self,
+        slot: &TractionSlot,
+        t: f64,
+        y: &[S],
+        u: f64,
+        dy: Option<&mut [S]>,
+    ) -> S {
+        let tc = self.train.vehicles[slot.vehicle]
+            .traction
+            .as_ref()
+            .expect("slot of a traction unit");
+        let v = y[self.vehicle_speed_index(slot.vehicle)];
+        let x = self.vehicle_front(y, slot.vehicle).re() + self.train.offsets_m[slot.vehicle];
+        let mut available = tc.available(v);
+        if let Some(limit) = self.train.adhesion_limit(slot.vehicle, t, x, v) {
+            available = crate::real::min(available, limit);
+        }
+        let command = available * u;
+        match slot.state {
+            Some(i) => {
+                if let Some(dy) = dy {
+                    dy[i] = (command - y[i]) / tc.response_time_s;
                 }
-                None => total += command,
+                y[i]
             }
+            None => command,
+        }
+    }
+
+    /// The totals over the train at state y: tractive force of units and wheels, resistance,
+    /// curve resistance, gravity.
+    pub fn forces(&self, t: f64, y: &[f64], inputs: &Inputs) -> TrainForces<f64> {
+        let u = self.throttle(t, inputs);
+        let mut total = TrainForces {
+            traction: 0.0,
+            resistance: 0.0,
+            curve_resistance: 0.0,
+            gravity: 0.0,
+        };
+        for slot in &self.traction {
+            total.traction += self.unit_force(slot, t, y, u, None);
+        }
+        for net in &self.networks {
+            let v = y[self.vehicle_speed_index(net.vehicle)];
+            let site = self.site(t, self.vehicle_front(y, net.vehicle));
+            for k in 0..net.wheels.len() {
+                total.traction += net.wheel_force(k, y, v, site).0;
+            }
+        }
+        for i in 0..self.train.vehicles.len() {
+            let f = self.train.vehicle_forces(
+                i,
+                self.vehicle_front(y, i),
+                y[self.vehicle_speed_index(i)],
+            );
+            total.resistance += f.resistance;
+            total.curve_resistance += f.curve_resistance;
+            total.gravity += f.gravity;
         }
         total
     }
 
-    /// The forces at state y.
+    /// The force of coupler j [N] (draft positive) and its stroke rate [m/s].
     #[inline]
-    pub fn forces<S: Real>(&self, t: f64, y: &[S], inputs: &Inputs) -> TrainForces<S> {
-        let u = self.throttle(t, inputs);
-        let f = self.traction(t, y, u, None) + self.wheel_forces(t, y);
-        self.train.forces(y[X], y[V], f)
+    pub fn coupler_force<S: Real>(&self, chain: &Chain, j: usize, y: &[S]) -> (S, S) {
+        let rate = y[self.vehicle_speed_index(j)] - y[self.vehicle_speed_index(j + 1)];
+        (chain.couplers[j].force(y[chain.stroke0 + j], rate), rate)
     }
 
-    /// dy/dt = f(t, y) with the held inputs. Allocates nothing.
+    /// dy/dt = f(t, y) with the held inputs. Allocates nothing: the speed derivatives gather
+    /// each vehicle's forces before they are divided by its mass.
     #[inline]
     pub fn rhs<S: Real>(&self, t: f64, y: &[S], inputs: &Inputs, dy: &mut [S]) {
         let u = self.throttle(t, inputs);
-        let f_units = self.traction(t, y, u, Some(dy));
-        let v = y[V];
+        let zero = S::zero();
+        let nv = self.train.vehicles.len();
+        for i in 0..nv {
+            dy[self.vehicle_speed_index(i)] = zero;
+        }
         // The derivative slot of a dynamic DC link's voltage gathers its inverters' load.
         for sp in &self.supplies {
             if sp.supply.state_count() > 0 {
-                dy[sp.state0] = S::zero();
+                dy[sp.state0] = zero;
             }
         }
-        let zero = S::zero();
-        let (mut f_wheels, mut motor, mut damping, mut contact) = (zero, zero, zero, zero);
+        let mut unit_work = zero;
+        for slot in &self.traction {
+            let f = self.unit_force(slot, t, y, u, Some(dy));
+            let iv = self.vehicle_speed_index(slot.vehicle);
+            dy[iv] += f;
+            unit_work += f * y[iv];
+        }
+        let (mut motor, mut damping, mut contact) = (zero, zero, zero);
         let (mut input, mut motor_loss, mut converter_loss) = (zero, zero, zero);
         for net in &self.networks {
-            let p = net.rhs(y, v, self.site(t, y[X].re()), &inputs.motor_torque_nm, dy);
-            f_wheels += p.traction_force;
+            let iv = self.vehicle_speed_index(net.vehicle);
+            let site = self.site(t, self.vehicle_front(y, net.vehicle).re());
+            let p = net.rhs(y, y[iv], site, &inputs.motor_torque_nm, dy);
+            dy[iv] += p.traction_force;
             motor += p.motor;
             damping += p.damping;
             contact += p.contact;
@@ -597,22 +728,85 @@ impl System {
                 converter_loss += r.loss_w;
             }
         }
-        let forces = self.train.forces(y[X], v, f_units + f_wheels);
-        dy[X] = v;
-        dy[V] = forces.net() / self.train.effective_mass_kg;
+        let mut coupler_work = zero;
+        if let Some(c) = &self.chain {
+            for j in 0..nv - 1 {
+                let (f, rate) = self.coupler_force(c, j, y);
+                dy[c.stroke0 + j] = rate;
+                dy[self.vehicle_speed_index(j)] -= f;
+                dy[self.vehicle_speed_index(j + 1)] += f;
+                coupler_work += f * rate;
+            }
+        }
+        let (mut resistance, mut curve, mut gravity) = (zero, zero, zero);
+        match &self.chain {
+            None => {
+                let f = self.train.forces(y[X], y[V], zero);
+                dy[V] = (dy[V] - f.resistance - f.curve_resistance - f.gravity)
+                    / self.train.effective_mass_kg;
+                resistance = f.resistance * y[V];
+                curve = f.curve_resistance * y[V];
+                gravity = f.gravity * y[V];
+            }
+            Some(c) => {
+                let mut front = y[X];
+                for i in 0..nv {
+                    let iv = self.vehicle_speed_index(i);
+                    let v = y[iv];
+                    let f = self.train.vehicle_forces(i, front, v);
+                    let veh = &self.train.vehicles[i];
+                    dy[iv] = (dy[iv] - f.resistance - f.curve_resistance - f.gravity)
+                        / (veh.mass_kg + veh.rotating_mass_kg);
+                    resistance += f.resistance * v;
+                    curve += f.curve_resistance * v;
+                    gravity += f.gravity * v;
+                    if i + 1 < nv {
+                        front = front - veh.length_m - y[c.stroke0 + i];
+                    }
+                }
+            }
+        }
+        dy[X] = y[V];
         let l = self.ledger_start;
         // The wheels' work on the train is internal to the ledger: motor work minus the
         // drives' dissipation reaches the train through them.
-        dy[l] = f_units * v;
-        dy[l + 1] = forces.resistance * v;
-        dy[l + 2] = forces.curve_resistance * v;
-        dy[l + 3] = -(forces.gravity * v);
+        dy[l] = unit_work;
+        dy[l + 1] = resistance;
+        dy[l + 2] = curve;
+        dy[l + 3] = -gravity;
         dy[l + 4] = motor;
         dy[l + 5] = damping;
         dy[l + 6] = contact;
         dy[l + 7] = input;
         dy[l + 8] = motor_loss;
         dy[l + 9] = converter_loss;
+        dy[l + 10] = coupler_work;
+    }
+
+    /// Kinetic energy of the vehicles with their rotating masses [J].
+    pub fn kinetic_energy(&self, y: &[f64]) -> f64 {
+        match &self.chain {
+            None => self.train.kinetic_energy(y[V]),
+            Some(_) => self
+                .train
+                .vehicles
+                .iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    0.5 * (v.mass_kg + v.rotating_mass_kg) * y[self.vehicle_speed_index(i)].powi(2)
+                })
+                .sum(),
+        }
+    }
+
+    /// Potential energy of the vehicles [J].
+    pub fn potential_energy(&self, y: &[f64]) -> f64 {
+        (0..self.train.vehicles.len())
+            .map(|i| {
+                self.train
+                    .vehicle_potential_energy(i, self.vehicle_front(y, i))
+            })
+            .sum()
     }
 
     /// Magnetic energy of the motors and energy of the DC links at state y [J].
@@ -629,14 +823,23 @@ impl System {
         motors + links
     }
 
-    /// Writes the signals of [`System::signal_names`] at (t, y) into `out`.
-    pub fn signals(&self, t: f64, y: &[f64], inputs: &Inputs, out: &mut [f64]) {
+    /// Writes the signals of [`System::signal_names`] at (t, y) into `out`; `scratch` (of the
+    /// system's length) takes a derivative evaluation.
+    pub fn signals(
+        &self,
+        t: f64,
+        y: &[f64],
+        inputs: &Inputs,
+        out: &mut [f64],
+        scratch: &mut [f64],
+    ) {
         let forces = self.forces(t, y, inputs);
+        self.rhs(t, y, inputs, scratch);
         let x = y[X];
         out[0] = t;
         out[1] = x;
         out[2] = y[V];
-        out[3] = forces.net() / self.train.effective_mass_kg;
+        out[3] = scratch[V];
         out[4] = 1000.0 * self.train.track.gradient(x);
         out[5] = self.train.track.curvature(x);
         out[6] = forces.traction;
@@ -659,7 +862,12 @@ impl System {
                 k += 1;
             }
             for i in 0..net.wheels.len() {
-                let (f, slip) = net.wheel_force(i, y, y[V], self.site(t, y[X]));
+                let (f, slip) = net.wheel_force(
+                    i,
+                    y,
+                    y[self.vehicle_speed_index(net.vehicle)],
+                    self.site(t, self.vehicle_front(y, net.vehicle)),
+                );
                 out[k] = f;
                 out[k + 1] = slip;
                 k += 2;
@@ -700,17 +908,23 @@ impl System {
         for net in self.networks.iter().filter(|n| !n.wheels.is_empty()) {
             let (mut f, mut slip, mut load) = (0.0, 0.0, 0.0);
             for (i, w) in net.wheels.iter().enumerate() {
-                let (fi, si) = net.wheel_force(i, y, y[V], self.site(t, y[X]));
+                let (fi, si) = net.wheel_force(
+                    i,
+                    y,
+                    y[self.vehicle_speed_index(net.vehicle)],
+                    self.site(t, self.vehicle_front(y, net.vehicle)),
+                );
                 f += fi;
                 slip += si;
                 load += w.load_n;
             }
             slip /= net.wheels.len() as f64;
+            let v = y[self.vehicle_speed_index(net.vehicle)];
             let v_ref = match &net.contact {
                 Some(crate::contact::ContactLaw::Polach { model, .. }) => {
-                    crate::contact::polach::reference_speed(y[V], model.regularisation_speed_mps)
+                    crate::contact::polach::reference_speed(v, model.regularisation_speed_mps)
                 }
-                _ => y[V].abs(),
+                _ => v.abs(),
             };
             out[k] = f;
             out[k + 1] = slip;
@@ -718,6 +932,17 @@ impl System {
             out[k + 3] = slip / v_ref;
             out[k + 4] = f / load;
             k += AXLE_SIGNALS.len();
+        }
+        if let Some(c) = &self.chain {
+            for i in 1..self.train.vehicles.len() {
+                out[k] = y[self.vehicle_speed_index(i)];
+                k += 1;
+            }
+            for j in 0..c.couplers.len() {
+                out[k] = self.coupler_force(c, j, y).0;
+                out[k + 1] = y[c.stroke0 + j];
+                k += 2;
+            }
         }
     }
 }

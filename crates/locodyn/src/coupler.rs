@@ -1,0 +1,221 @@
+//! Couplers with draft gears: free slack, loading and unloading curves with hysteresis, the
+//! locked (solid) gear beyond its travel, linear damping.
+//!
+//! Stroke x is the change of the distance between two coupled vehicles (positive apart, draft),
+//! ẋ = v_front − v_rear; the force is positive in draft. After the slack x_s, with x' = |x| − x_s:
+//!
+//! ```text
+//! |x| ≤ x_s:          F = c ẋ
+//! x' ≤ x_t:           F = sign(x) [f_u(x') + λ (f_l(x') − f_u(x'))] + c ẋ
+//! x' > x_t:           F = sign(x) [f_u(x_t) + λ (f_l(x_t) − f_u(x_t)) + k_lock (x' − x_t)] + c ẋ
+//! λ = ½ (1 + tanh(sign(x) ẋ / v_e))
+//! ```
+//!
+//! λ is the loading share: 1 while the gear is compressed further (x ẋ > 0), 0 while it
+//! unloads. Seed 002's eq. (2) switches between the curves on sign(ẋ x) beyond the switch speed
+//! e_v and, below it, blends them with |ẋ|/e_v, which jumps when ẋ changes sign inside the band
+//! (from the mean curve to the unloading curve and back). The tanh blend of the reference
+//! (section 7.1) is continuous and smooth, so the implicit solvers can differentiate it; it equals
+//! the curve of the motion's direction to within 2 % once |ẋ| > 2.3 e_v.
+
+use crate::real::Real;
+
+/// A piecewise-linear curve F(x') from (x', F) points with x' rising; beyond the last point it
+/// continues the last segment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GearCurve {
+    pub points: Vec<(f64, f64)>,
+}
+
+impl GearCurve {
+    #[inline]
+    pub fn force<S: Real>(&self, x: S) -> S {
+        let p = &self.points;
+        let xr = x.re();
+        let k = p
+            .windows(2)
+            .position(|w| xr <= w[1].0)
+            .unwrap_or(p.len() - 2);
+        let ((x0, f0), (x1, f1)) = (p[k], p[k + 1]);
+        (x - x0) * ((f1 - f0) / (x1 - x0)) + f0
+    }
+
+    /// ∫₀^x F dx' [J], for the tests of dissipated energy.
+    pub fn integral(&self, x: f64) -> f64 {
+        let n = 400;
+        let h = x / n as f64;
+        (0..n)
+            .map(|i| {
+                let (a, b) = (i as f64 * h, (i + 1) as f64 * h);
+                0.5 * h * (self.force(a) + self.force(b))
+            })
+            .sum()
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coupler {
+    /// Free slack x_s [m], each way.
+    pub slack_m: f64,
+    /// Travel of the draft gear x_t beyond the slack [m].
+    pub travel_m: f64,
+    pub loading: GearCurve,
+    pub unloading: GearCurve,
+    /// Stiffness of the locked (solid) gear beyond its travel [N/m].
+    pub locked_stiffness_npm: f64,
+    pub damping_nspm: f64,
+    /// Switch speed e_v of the loading/unloading blend [m/s].
+    pub switch_speed_mps: f64,
+}
+
+impl Coupler {
+    /// Coupler force [N], positive in draft, at stroke x [m] and stroke rate ẋ [m/s].
+    #[inline]
+    pub fn force<S: Real>(&self, stroke: S, rate: S) -> S {
+        let damping = rate * self.damping_nspm;
+        let a = stroke.abs() - self.slack_m;
+        if a.re() <= 0.0 {
+            return damping;
+        }
+        let sign = if stroke.re() >= 0.0 { 1.0 } else { -1.0 };
+        let lambda = ((rate * (sign / self.switch_speed_mps)).tanh() + 1.0) * 0.5;
+        let (gear, locked) = if a.re() <= self.travel_m {
+            (a, S::zero())
+        } else {
+            (
+                S::from(self.travel_m),
+                (a - self.travel_m) * self.locked_stiffness_npm,
+            )
+        };
+        let fu = self.unloading.force(gear);
+        let fl = self.loading.force(gear);
+        (fu + lambda * (fl - fu) + locked) * sign + damping
+    }
+
+    /// A linear spring-damper without slack or hysteresis (for tests and simple trains).
+    pub fn linear(stiffness_npm: f64, damping_nspm: f64) -> Coupler {
+        let curve = GearCurve {
+            points: vec![(0.0, 0.0), (1.0, stiffness_npm)],
+        };
+        Coupler {
+            slack_m: 0.0,
+            travel_m: f64::INFINITY,
+            loading: curve.clone(),
+            unloading: curve,
+            locked_stiffness_npm: stiffness_npm,
+            damping_nspm,
+            switch_speed_mps: 0.01,
+        }
+    }
+
+    /// The published draft gears of ../shared/reference/formulas.md, section 7.2.
+    pub fn preset(name: &str) -> Option<Coupler> {
+        const IN: f64 = 0.0254;
+        const KIP: f64 = 4448.221_615_260_5;
+        let curve = |pts: &[(f64, f64)], xs: f64, fs: f64| GearCurve {
+            points: pts.iter().map(|&(x, f)| (x * xs, f * fs)).collect(),
+        };
+        match name {
+            // North-American standard draft gear (FastSim, defineCouplers.py): 0.47 in slack
+            // (the tables' flat start), envelopes to 4.94 in, locked 1133 kips/in, damping
+            // 3 kips/(in/s).
+            "aar_standard" => Some(Coupler {
+                slack_m: 0.47 * IN,
+                travel_m: (4.94 - 0.47) * IN,
+                loading: curve(
+                    &[(0.0, 0.0), (0.27, 27.0), (1.48, 153.0), (4.47, 304.0)],
+                    IN,
+                    KIP,
+                ),
+                unloading: curve(&[(0.0, 0.0), (0.27, 27.0), (4.23, 63.8)], IN, KIP),
+                locked_stiffness_npm: 1133.0 * KIP / IN,
+                damping_nspm: 3.0 * KIP / IN,
+                switch_speed_mps: 0.01,
+            }),
+            // Russian elastic-friction gear Sh-1-TM (maisvendoo/train, EFCoupling.d): loading
+            // T0 + c1 x with T0 = 240 kN, c1 = 2.57e7 N/m; unloading t0 + c2 x with t0 = 50 kN,
+            // c2 = 2.85e6 N/m; the preload is reached over the first millimetre. Assumed: 70 mm
+            // travel, no slack, the transition stiffness c_k = 2.5e8 N/m as the locked gear.
+            "russian_sh1" => Some(Coupler {
+                slack_m: 0.0,
+                travel_m: 0.070,
+                loading: GearCurve {
+                    points: vec![
+                        (0.0, 0.0),
+                        (0.001, 240e3 + 2.57e7 * 0.001),
+                        (0.070, 240e3 + 2.57e7 * 0.070),
+                    ],
+                },
+                unloading: GearCurve {
+                    points: vec![
+                        (0.0, 0.0),
+                        (0.001, 50e3 + 2.85e6 * 0.001),
+                        (0.070, 50e3 + 2.85e6 * 0.070),
+                    ],
+                },
+                locked_stiffness_npm: 2.5e8,
+                damping_nspm: 0.0,
+                switch_speed_mps: 0.01,
+            }),
+            // MT-2-like friction gear (TB/T 2915 figures): 2.27 MN at its 83 mm travel, 80 %
+            // absorption (unloading at 20 % of loading). Assumed: linear envelopes, 10 mm slack,
+            // locked stiffness 2e8 N/m.
+            "mt2" => Some(Coupler {
+                slack_m: 0.010,
+                travel_m: 0.083,
+                loading: GearCurve {
+                    points: vec![(0.0, 0.0), (0.083, 2.27e6)],
+                },
+                unloading: GearCurve {
+                    points: vec![(0.0, 0.0), (0.083, 0.2 * 2.27e6)],
+                },
+                locked_stiffness_npm: 2e8,
+                damping_nspm: 0.0,
+                switch_speed_mps: 0.01,
+            }),
+            _ => None,
+        }
+    }
+
+    pub const PRESETS: [&'static str; 3] = ["aar_standard", "russian_sh1", "mt2"];
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slack_gear_and_lock() {
+        let c = Coupler::preset("aar_standard").unwrap();
+        assert_eq!(c.force(0.005, 0.0), 0.0);
+        assert_eq!(c.force(-0.011, 0.0), 0.0);
+        // Loading at 0.74 in: 27 kips whichever side; loading and unloading agree there.
+        let x = 0.74 * 0.0254;
+        let f27 = 27.0 * 4448.221_615_260_5;
+        assert!((c.force(x, 0.0) - f27).abs() < 1e-6);
+        assert!((c.force(-x, 0.0) + f27).abs() < 1e-6);
+        // At 1.95 in, fast loading gives the loading curve, fast unloading the unloading one.
+        let x = 1.95 * 0.0254;
+        let damp = c.damping_nspm;
+        let fl = c.force(x, 0.2) - 0.2 * damp;
+        let fu = c.force(x, -0.2) + 0.2 * damp;
+        assert!((fl - 153.0 * 4448.221_615_260_5).abs() < 1e-3 * fl, "{fl}");
+        let fu_table = c.unloading.force(x - c.slack_m);
+        assert!((fu - fu_table).abs() < 1e-3 * fu, "{fu} vs {fu_table}");
+        // Beyond the travel: the locked stiffness adds on.
+        let end = c.slack_m + c.travel_m;
+        let f1 = c.force(end + 0.001, 1.0) - damp;
+        let f0 = c.force(end, 1.0) - damp;
+        assert!(((f1 - f0) / 0.001 - c.locked_stiffness_npm).abs() < 1e-6 * c.locked_stiffness_npm);
+    }
+
+    #[test]
+    fn blend_is_continuous_through_zero_rate() {
+        let c = Coupler::preset("mt2").unwrap();
+        let x = 0.05;
+        let mid = 0.5 * (c.loading.force(x - 0.01) + c.unloading.force(x - 0.01));
+        assert!((c.force(x, 0.0) - mid).abs() < 1e-6);
+        let (a, b) = (c.force(x, -1e-9), c.force(x, 1e-9));
+        assert!((a - b).abs() < 1.0);
+    }
+}
