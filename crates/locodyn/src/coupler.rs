@@ -111,7 +111,7 @@ impl Coupler {
     /// The published draft gears of ../shared/reference/formulas.md, section 7.2.
     pub fn preset(name: &str) -> Option<Coupler> {
         const IN: f64 = 0.0254;
-        const KIP: f64 = 4448.221_615_260_5;
+        const KIP: f64 = 4_448.221_615_260_5;
         let curve = |pts: &[(f64, f64)], xs: f64, fs: f64| GearCurve {
             points: pts.iter().map(|&(x, f)| (x * xs, f * fs)).collect(),
         };
@@ -191,7 +191,7 @@ mod tests {
         assert_eq!(c.force(-0.011, 0.0), 0.0);
         // Loading at 0.74 in: 27 kips whichever side; loading and unloading agree there.
         let x = 0.74 * 0.0254;
-        let f27 = 27.0 * 4448.221_615_260_5;
+        let f27 = 27.0 * 4_448.221_615_260_5;
         assert!((c.force(x, 0.0) - f27).abs() < 1e-6);
         assert!((c.force(-x, 0.0) + f27).abs() < 1e-6);
         // At 1.95 in, fast loading gives the loading curve, fast unloading the unloading one.
@@ -199,7 +199,7 @@ mod tests {
         let damp = c.damping_nspm;
         let fl = c.force(x, 0.2) - 0.2 * damp;
         let fu = c.force(x, -0.2) + 0.2 * damp;
-        assert!((fl - 153.0 * 4448.221_615_260_5).abs() < 1e-3 * fl, "{fl}");
+        assert!((fl - 153.0 * 4_448.221_615_260_5).abs() < 1e-3 * fl, "{fl}");
         let fu_table = c.unloading.force(x - c.slack_m);
         assert!((fu - fu_table).abs() < 1e-3 * fu, "{fu} vs {fu_table}");
         // Beyond the travel: the locked stiffness adds on.
