@@ -49,7 +49,7 @@ pub struct EnergyLedger {
 
 impl EnergyLedger {
     pub fn new(system: &System, y0: &[f64], y1: &[f64]) -> EnergyLedger {
-        let q = |term: LedgerTerm| y1[system.ledger_index(term)] - y0[system.ledger_index(term)];
+        let q = |term: LedgerTerm| system.ledger_value(term, y1) - system.ledger_value(term, y0);
         let dkin = system.kinetic_energy(y1) - system.kinetic_energy(y0);
         let dpot = system.potential_energy(y1) - system.potential_energy(y0);
         let w_t = q(LedgerTerm::TractionWork);

@@ -12,8 +12,8 @@ use std::cell::{Cell, RefCell};
 use std::time::Instant;
 
 use diffsol::{
-    NalgebraLU, NalgebraMat, NalgebraVec, OdeBuilder, OdeEquations, OdeSolverMethod,
-    OdeSolverStopReason, Vector,
+    FaerSparseLU, FaerSparseMat, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations,
+    OdeSolverMethod, OdeSolverStopReason, Vector,
 };
 use num_dual::Dual64;
 
@@ -26,9 +26,6 @@ use super::system::{Inputs, System, V, X};
 use crate::scenario::{
     ControllerSpec, Initialisation, Located, Scenario, SlipReference, SolverMethod,
 };
-
-type M = NalgebraMat<f64>;
-type LS = NalgebraLU<f64>;
 
 /// Why a run ended.
 #[derive(Clone, Debug, PartialEq)]
@@ -436,24 +433,131 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
     let inputs = RefCell::new(controllers.inputs());
     let rhs_count = Cell::new(0u64);
     let jvp_count = Cell::new(0u64);
-    let dual_y = RefCell::new(vec![Dual64::from(0.0); n]);
-    let dual_dy = RefCell::new(vec![Dual64::from(0.0); n]);
     let atol: Vec<f64> = system
         .nominal()
         .iter()
         .map(|s| s * sc.solver.atol)
         .collect();
+
+    let time_bps: Vec<f64> = {
+        let mut v: Vec<f64> = system
+            .time_breakpoints()
+            .into_iter()
+            .filter(|&t| t > 0.0 && t < sc.stop.time_s)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+    let ctx = Loop {
+        system: &system,
+        stop_time: sc.stop.time_s,
+        time_bps: &time_bps,
+        inputs: &inputs,
+        rhs_count: &rhs_count,
+    };
+    let mut book = Book {
+        controllers: &mut controllers,
+        recorder: &mut recorder,
+        transitions: &mut transitions,
+    };
+    let setup = Setup {
+        sc,
+        y0: &y0,
+        x_start,
+        atol,
+        jvp_count: &jvp_count,
+    };
+    // Dense LU up to a few dozen states (drives, a locomotive); sparse LU for long trains,
+    // whose Jacobian is a chain with a few dense columns.
+    let outcome = if n > SPARSE_FROM_STATES {
+        integrate::<FaerSparseMat<f64>, FaerSparseLU<f64>>(&setup, &ctx, &mut book, progress)?
+    } else {
+        integrate::<NalgebraMat<f64>, NalgebraLU<f64>>(&setup, &ctx, &mut book, progress)?
+    };
+    let wall_time_s = clock.elapsed().as_secs_f64();
+
+    let ledger = EnergyLedger::new(&system, &y0, &outcome.final_state);
+    let mut stats = outcome.stats;
+    stats.rhs_evaluations = rhs_count.get();
+    stats.jacobian_vector_products = jvp_count.get();
+    Ok(RunResult {
+        stop: outcome.stop,
+        final_time_s: outcome.final_time,
+        initial_state: y0,
+        final_state: outcome.final_state,
+        state_names: system.state_names().to_vec(),
+        series: recorder.series,
+        transitions,
+        ledger,
+        stats,
+        wall_time_s,
+        controller_states: controllers.state_names(),
+    })
+}
+
+/// Systems with more states than this use the sparse linear solver.
+const SPARSE_FROM_STATES: usize = 80;
+
+/// What the integration needs besides the loop: the scenario, the initial state, the tolerances.
+struct Setup<'a> {
+    sc: &'a Scenario,
+    y0: &'a [f64],
+    x_start: f64,
+    atol: Vec<f64>,
+    jvp_count: &'a Cell<u64>,
+}
+
+/// Builds the ODE problem with matrix type `Mat` and linear solver `Lin` and runs the loop.
+///
+/// The Jacobian-vector product is exact (forward-mode duals). diffsol finds the Jacobian's
+/// sparsity by probing with NaN directions at the initial state; since a pattern at one point
+/// can miss entries that a branch of the model (a coupler in its slack, a limit not yet
+/// reached) shows only elsewhere, a probe is answered with the union over the system's probe
+/// states ([`System::sparsity_probe_states`]).
+fn integrate<Mat, Lin>(
+    setup: &Setup,
+    ctx: &Loop,
+    book: &mut Book,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Outcome, SetupError>
+where
+    Mat: diffsol::Matrix<T = f64> + diffsol::DefaultSolver,
+    Lin: diffsol::LinearSolver<Mat>,
+    Mat::V: diffsol::DefaultDenseMatrix,
+    for<'b> &'b Mat::V: diffsol::VectorRef<Mat::V>,
+    for<'b> &'b Mat: std::ops::Mul<diffsol::Scale<f64>, Output = Mat>,
+{
+    let sc = setup.sc;
+    let sys = ctx.system;
+    let n = sys.len();
+    let inputs = ctx.inputs;
+    let rhs_count = ctx.rhs_count;
+    let jvp_count = setup.jvp_count;
+    let dual_y = RefCell::new(vec![Dual64::from(0.0); n]);
+    let dual_dy = RefCell::new(vec![Dual64::from(0.0); n]);
+    let jvp = |y: &[f64], t: f64, v: &[f64], jv: &mut [f64]| {
+        let mut yd = dual_y.borrow_mut();
+        let mut dyd = dual_dy.borrow_mut();
+        for ((d, &a), &b) in yd.iter_mut().zip(y).zip(v) {
+            *d = Dual64::new(a, b);
+        }
+        sys.rhs(t, &yd, &inputs.borrow(), &mut dyd);
+        for (o, d) in jv.iter_mut().zip(dyd.iter()) {
+            *o = d.eps;
+        }
+    };
+    let probes = sys.sparsity_probe_states(setup.y0);
     let stop_distance = sc.stop.distance_m;
     let stop_speed = sc.stop.speed_mps;
-    let v0 = y0[V];
-    let y_init = y0.clone();
-
-    let sys = &system;
-    let problem = OdeBuilder::<M>::new()
+    let v0 = setup.y0[V];
+    let x_start = setup.x_start;
+    let y_init = setup.y0.to_vec();
+    let mut problem = OdeBuilder::<Mat>::new()
         .t0(0.0)
         .h0(sc.solver.initial_step_s)
         .rtol(sc.solver.rtol)
-        .atol(atol)
+        .atol(setup.atol.clone())
         .rhs_implicit(
             |y: &[f64], _p: &[f64], t: f64, dy: &mut [f64]| {
                 rhs_count.set(rhs_count.get() + 1);
@@ -461,14 +565,20 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
             },
             |y: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| {
                 jvp_count.set(jvp_count.get() + 1);
-                let mut yd = dual_y.borrow_mut();
-                let mut dyd = dual_dy.borrow_mut();
-                for ((d, &a), &b) in yd.iter_mut().zip(y).zip(v) {
-                    *d = Dual64::new(a, b);
-                }
-                sys.rhs(t, &yd, &inputs.borrow(), &mut dyd);
-                for (o, d) in jv.iter_mut().zip(dyd.iter()) {
-                    *o = d.eps;
+                if v.iter().any(|x| x.is_nan()) {
+                    // A sparsity probe: the union of the patterns over the probe states.
+                    let mut out = vec![0.0; jv.len()];
+                    for p in &probes {
+                        jvp(p, t, v, jv);
+                        for (o, &j) in out.iter_mut().zip(jv.iter()) {
+                            if j.is_nan() {
+                                *o = f64::NAN;
+                            }
+                        }
+                    }
+                    jv.copy_from_slice(&out);
+                } else {
+                    jvp(y, t, v, jv);
                 }
             },
         )
@@ -492,69 +602,37 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
         )
         .build()
         .map_err(|e| SetupError(format!("cannot build the ODE problem: {e}")))?;
-    let mut problem = problem;
     problem.ode_options.max_number_timesteps = sc.solver.max_steps;
     problem.ode_options.max_error_test_failures = 60;
-
-    let time_bps: Vec<f64> = {
-        let mut v: Vec<f64> = system
-            .time_breakpoints()
-            .into_iter()
-            .filter(|&t| t > 0.0 && t < sc.stop.time_s)
-            .collect();
-        v.sort_by(f64::total_cmp);
-        v.dedup();
-        v
+    let r = match sc.solver.method {
+        SolverMethod::Bdf => problem
+            .bdf::<Lin>()
+            .map(|mut s| ctx.drive(&mut s, book, progress)),
+        SolverMethod::TrBdf2 => problem
+            .tr_bdf2::<Lin>()
+            .map(|mut s| ctx.drive(&mut s, book, progress)),
+        SolverMethod::Esdirk34 => problem
+            .esdirk34::<Lin>()
+            .map(|mut s| ctx.drive(&mut s, book, progress)),
+        SolverMethod::Tsit45 => problem
+            .tsit45()
+            .map(|mut s| ctx.drive(&mut s, book, progress)),
     };
+    r.map_err(|e| SetupError(format!("cannot start the solver: {e}")))
+}
 
-    let outcome = {
-        let ctx = Loop {
-            system: &system,
-            stop_time: sc.stop.time_s,
-            time_bps: &time_bps,
-            inputs: &inputs,
-            rhs_count: &rhs_count,
-        };
-        let mut book = Book {
-            controllers: &mut controllers,
-            recorder: &mut recorder,
-            transitions: &mut transitions,
-        };
-        let r = match sc.solver.method {
-            SolverMethod::Bdf => problem
-                .bdf::<LS>()
-                .map(|mut s| ctx.drive(&mut s, &mut book, progress)),
-            SolverMethod::TrBdf2 => problem
-                .tr_bdf2::<LS>()
-                .map(|mut s| ctx.drive(&mut s, &mut book, progress)),
-            SolverMethod::Esdirk34 => problem
-                .esdirk34::<LS>()
-                .map(|mut s| ctx.drive(&mut s, &mut book, progress)),
-            SolverMethod::Tsit45 => problem
-                .tsit45()
-                .map(|mut s| ctx.drive(&mut s, &mut book, progress)),
-        };
-        r.map_err(|e| SetupError(format!("cannot start the solver: {e}")))?
-    };
-    let wall_time_s = clock.elapsed().as_secs_f64();
+/// Copies lane 0 of a solver vector into `out`, through `scratch` (a vector of the same kind).
+fn read_state<V: Vector<T = f64>>(v: &V, scratch: &mut V, out: &mut [f64]) {
+    scratch.for_each_batch_host([v], |_, [x], lane| {
+        if lane == 0 {
+            out.copy_from_slice(x);
+        }
+    });
+}
 
-    let ledger = EnergyLedger::new(&system, &y0, &outcome.final_state);
-    let mut stats = outcome.stats;
-    stats.rhs_evaluations = rhs_count.get();
-    stats.jacobian_vector_products = jvp_count.get();
-    Ok(RunResult {
-        stop: outcome.stop,
-        final_time_s: outcome.final_time,
-        initial_state: y0,
-        final_state: outcome.final_state,
-        state_names: system.state_names().to_vec(),
-        series: recorder.series,
-        transitions,
-        ledger,
-        stats,
-        wall_time_s,
-        controller_states: controllers.state_names(),
-    })
+/// Writes `src` into every lane of a solver vector.
+fn write_state<V: Vector<T = f64>>(v: &mut V, src: &[f64]) {
+    v.for_each_batch_host([], |x, [], _| x.copy_from_slice(src));
 }
 
 struct Outcome {
@@ -587,7 +665,7 @@ impl Loop<'_> {
         progress: &mut dyn FnMut(f64),
     ) -> Outcome
     where
-        Eqn: OdeEquations<T = f64, V = NalgebraVec<f64>> + 'p,
+        Eqn: OdeEquations<T = f64> + 'p,
         S: OdeSolverMethod<'p, Eqn>,
     {
         let (controllers, rec, log) = (
@@ -596,8 +674,8 @@ impl Loop<'_> {
             &mut *book.transitions,
         );
         let n = self.system.len();
-        let ctx = *solver.state().y.context();
-        let mut buf = NalgebraVec::<f64>::zeros(n, ctx);
+        let ctx = solver.state().y.context().clone();
+        let mut buf = Eqn::V::zeros(n, ctx);
         let (mut y_buf, mut dy_buf) = (vec![0.0; n], vec![0.0; n]);
         let mut t = 0.0;
         let mut bp_index = 0;
@@ -606,8 +684,8 @@ impl Loop<'_> {
         let mut last_progress = Instant::now();
 
         // The sample at t = 0, after the controllers' first update.
-        let y0 = solver.state().y.batch_as_slice(0).to_vec();
-        rec.push(self.system, controllers, 0.0, &y0);
+        read_state(solver.state().y, &mut buf, &mut y_buf);
+        rec.push(self.system, controllers, 0.0, &y_buf);
         rec.next_index = 1;
 
         let stop = 'outer: loop {
@@ -634,12 +712,11 @@ impl Loop<'_> {
                     match solver.step() {
                         Ok(OdeSolverStopReason::InternalTimestep) => {
                             let tc = solver.state().t;
-                            if let Some(f) =
-                                self.check_finite(solver.state().y.batch_as_slice(0), tc)
-                            {
+                            read_state(solver.state().y, &mut buf, &mut y_buf);
+                            if let Some(f) = self.check_finite(&y_buf, tc) {
                                 break 'outer StopReason::Failure(f);
                             }
-                            self.record_until(solver, rec, controllers, &mut buf, tc);
+                            self.record_until(solver, rec, controllers, &mut buf, &mut y_buf, tc);
                             if last_progress.elapsed().as_millis() > 100 {
                                 progress(tc);
                                 last_progress = Instant::now();
@@ -647,12 +724,18 @@ impl Loop<'_> {
                         }
                         Ok(OdeSolverStopReason::TstopReached) => {
                             let tc = solver.state().t;
-                            if let Some(f) =
-                                self.check_finite(solver.state().y.batch_as_slice(0), tc)
-                            {
+                            read_state(solver.state().y, &mut buf, &mut y_buf);
+                            if let Some(f) = self.check_finite(&y_buf, tc) {
                                 break 'outer StopReason::Failure(f);
                             }
-                            self.record_until(solver, rec, controllers, &mut buf, tc - tol(tc));
+                            self.record_until(
+                                solver,
+                                rec,
+                                controllers,
+                                &mut buf,
+                                &mut y_buf,
+                                tc - tol(tc),
+                            );
                             break;
                         }
                         Ok(OdeSolverStopReason::RootFound(tr, idx)) => {
@@ -663,7 +746,7 @@ impl Loop<'_> {
                                     message: format!("cannot return to the event time: {e}"),
                                 });
                             }
-                            self.record_until(solver, rec, controllers, &mut buf, tr);
+                            self.record_until(solver, rec, controllers, &mut buf, &mut y_buf, tr);
                             t = tr;
                             break 'outer if idx == 0 {
                                 StopReason::Distance
@@ -673,10 +756,10 @@ impl Loop<'_> {
                         }
                         Err(e) => {
                             let tc = solver.state().t;
-                            let y = solver.state().y.batch_as_slice(0).to_vec();
+                            read_state(solver.state().y, &mut buf, &mut y_buf);
                             break 'outer StopReason::Failure(Failure {
                                 time_s: tc,
-                                state: self.fastest_state(tc, &y),
+                                state: self.fastest_state(tc, &y_buf),
                                 message: format!("integration failed: {e}"),
                             });
                         }
@@ -689,7 +772,7 @@ impl Loop<'_> {
             }
             // Events at t: controller samples (zero-order hold), then a restart of the solver.
             // The buffers are reused: a 1 kHz controller restarts ten thousand times in 10 s.
-            y_buf.copy_from_slice(solver.state().y.batch_as_slice(0));
+            read_state(solver.state().y, &mut buf, &mut y_buf);
             controllers.sample_due(t, &y_buf, log);
             controllers.update_inputs(&mut self.inputs.borrow_mut());
             {
@@ -697,7 +780,7 @@ impl Loop<'_> {
                 self.system
                     .rhs(t, &y_buf, &self.inputs.borrow(), &mut dy_buf);
                 self.rhs_count.set(self.rhs_count.get() + 1);
-                st.dy.batch_as_mut_slice(0).copy_from_slice(&dy_buf);
+                write_state(st.dy, &dy_buf);
             }
             restarts += 1;
             if (rec.next_time() - t).abs() <= tol(t) {
@@ -716,7 +799,8 @@ impl Loop<'_> {
         } else {
             final_time
         };
-        let final_state = solver.state().y.batch_as_slice(0).to_vec();
+        read_state(solver.state().y, &mut buf, &mut y_buf);
+        let final_state = y_buf.clone();
         // The final instant, if it is not on the output grid.
         if rec
             .last_time()
@@ -747,10 +831,11 @@ impl Loop<'_> {
         solver: &S,
         rec: &mut Recorder,
         controllers: &Controllers,
-        buf: &mut NalgebraVec<f64>,
+        buf: &mut Eqn::V,
+        host: &mut [f64],
         t_limit: f64,
     ) where
-        Eqn: OdeEquations<T = f64, V = NalgebraVec<f64>> + 'p,
+        Eqn: OdeEquations<T = f64> + 'p,
         S: OdeSolverMethod<'p, Eqn>,
     {
         while rec.next_time() <= t_limit {
@@ -760,7 +845,12 @@ impl Loop<'_> {
                 rec.next_index += 1;
                 continue;
             }
-            rec.push(self.system, controllers, tr, buf.batch_as_slice(0));
+            buf.for_each_batch_host([], |x, [], lane| {
+                if lane == 0 {
+                    host.copy_from_slice(x);
+                }
+            });
+            rec.push(self.system, controllers, tr, host);
             rec.next_index += 1;
         }
     }

@@ -103,11 +103,17 @@ pub struct PlacedSupply {
 /// A train of coupled vehicles, one longitudinal DOF each: vehicle i > 0 has its speed at
 /// `speed0 + i − 1` (vehicle 0's is [`V`]), coupler j between vehicles j and j + 1 its stroke at
 /// `stroke0 + j`; vehicle i + 1's front is L_i + x_j behind vehicle i's.
+///
+/// The ledger's resistance, curve, gravity and coupler terms are integrated per vehicle and
+/// per coupler (from `ledger0`: three per vehicle, then one per coupler) and summed when the
+/// ledger is read: one quadrature over all vehicles would make a Jacobian row that couples every
+/// vehicle's speed, and the sparse Jacobian would need one colour per vehicle.
 #[derive(Clone, Debug)]
 pub struct Chain {
     pub couplers: Vec<Coupler>,
     pub speed0: usize,
     pub stroke0: usize,
+    pub ledger0: usize,
 }
 
 /// The continuous-time system of a scenario.
@@ -183,8 +189,10 @@ impl System {
                 couplers: t.couplers.clone(),
                 speed0,
                 stroke0,
+                ledger0: 0,
             }
         });
+        let mut chain = chain;
         let mut traction = Vec::new();
         for (i, tc) in train.traction_units() {
             let state = (tc.response_time_s > 0.0).then(|| {
@@ -276,6 +284,25 @@ impl System {
         for term in LedgerTerm::ALL {
             state_names.push(term.key().to_string());
             nominal.push(energy_scale);
+        }
+        if let Some(c) = &mut chain {
+            c.ledger0 = state_names.len();
+            let nv = train.vehicles.len();
+            let share = energy_scale / nv as f64;
+            for i in 1..=nv {
+                for q in [
+                    "resistance_dissipation_j",
+                    "curve_resistance_dissipation_j",
+                    "gravity_work_j",
+                ] {
+                    state_names.push(format!("vehicle{i}_{q}"));
+                    nominal.push(share);
+                }
+            }
+            for j in 1..nv {
+                state_names.push(format!("coupler{j}_work_j"));
+                nominal.push(share);
+            }
         }
         System {
             n: state_names.len(),
@@ -380,6 +407,28 @@ impl System {
         self.ledger_start + term as usize
     }
 
+    /// The value of a ledger quadrature at state y, with a chain's per-vehicle and per-coupler
+    /// parts summed.
+    pub fn ledger_value(&self, term: LedgerTerm, y: &[f64]) -> f64 {
+        let mut v = y[self.ledger_index(term)];
+        if let Some(c) = &self.chain {
+            let nv = self.train.vehicles.len();
+            let k = match term {
+                LedgerTerm::ResistanceDissipation => Some(0),
+                LedgerTerm::CurveDissipation => Some(1),
+                LedgerTerm::GravityWork => Some(2),
+                _ => None,
+            };
+            if let Some(k) = k {
+                v += (0..nv).map(|i| y[c.ledger0 + 3 * i + k]).sum::<f64>();
+            }
+            if term == LedgerTerm::CouplerWork {
+                v += (0..nv - 1).map(|j| y[c.ledger0 + 3 * nv + j]).sum::<f64>();
+            }
+        }
+        v
+    }
+
     /// Indices of the states a steady-state solve may change: the traction lags, the drives'
     /// speeds, twists and motor states, and the supplies' states.
     pub fn free_states(&self) -> Vec<usize> {
@@ -396,6 +445,23 @@ impl System {
             v.extend(sp.state0..sp.state0 + sp.supply.state_count());
         }
         v
+    }
+
+    /// States at which to probe the Jacobian's sparsity, so that the pattern holds wherever the
+    /// run goes: y itself and y moved by several multiples of each state's nominal size, both
+    /// ways (couplers in their slack, their gear and locked, speeds both ways, limits on
+    /// both sides).
+    pub fn sparsity_probe_states(&self, y: &[f64]) -> Vec<Vec<f64>> {
+        let mut probes = vec![y.to_vec()];
+        for k in [0.37, 3.1, -3.1, 23.0, -23.0] {
+            probes.push(
+                y.iter()
+                    .zip(&self.nominal)
+                    .map(|(a, n)| a + k * n)
+                    .collect(),
+            );
+        }
+        probes
     }
 
     /// The DC-link voltage a motor sees at state y.
@@ -573,12 +639,17 @@ impl System {
     }
 
     /// The front position of vehicle i: x − offset_i, less the strokes of the couplers ahead.
+    ///
+    /// The strokes enter as values only: the few millimetres they move a vehicle along the line
+    /// change its gradient and curvature negligibly, and carrying them into the Jacobian would
+    /// couple every vehicle to every coupler ahead of it and fill the chain's sparse pattern.
+    /// The ledger stays exact: the potential energy uses the same positions.
     #[inline]
     pub fn vehicle_front<S: Real>(&self, y: &[S], i: usize) -> S {
         let mut front = y[X] - self.train.offsets_m[i];
         if let Some(c) = &self.chain {
             for j in 0..i {
-                front -= y[c.stroke0 + j];
+                front = front - y[c.stroke0 + j].re();
             }
         }
         front
@@ -728,14 +799,13 @@ impl System {
                 converter_loss += r.loss_w;
             }
         }
-        let mut coupler_work = zero;
         if let Some(c) = &self.chain {
             for j in 0..nv - 1 {
                 let (f, rate) = self.coupler_force(c, j, y);
                 dy[c.stroke0 + j] = rate;
                 dy[self.vehicle_speed_index(j)] -= f;
                 dy[self.vehicle_speed_index(j + 1)] += f;
-                coupler_work += f * rate;
+                dy[c.ledger0 + 3 * nv + j] = f * rate;
             }
         }
         let (mut resistance, mut curve, mut gravity) = (zero, zero, zero);
@@ -757,11 +827,12 @@ impl System {
                     let veh = &self.train.vehicles[i];
                     dy[iv] = (dy[iv] - f.resistance - f.curve_resistance - f.gravity)
                         / (veh.mass_kg + veh.rotating_mass_kg);
-                    resistance += f.resistance * v;
-                    curve += f.curve_resistance * v;
-                    gravity += f.gravity * v;
+                    dy[c.ledger0 + 3 * i] = f.resistance * v;
+                    dy[c.ledger0 + 3 * i + 1] = f.curve_resistance * v;
+                    dy[c.ledger0 + 3 * i + 2] = -(f.gravity * v);
                     if i + 1 < nv {
-                        front = front - veh.length_m - y[c.stroke0 + i];
+                        // Strokes as values, as in vehicle_front.
+                        front = front - (veh.length_m + y[c.stroke0 + i].re());
                     }
                 }
             }
@@ -780,7 +851,8 @@ impl System {
         dy[l + 7] = input;
         dy[l + 8] = motor_loss;
         dy[l + 9] = converter_loss;
-        dy[l + 10] = coupler_work;
+        // A chain's coupler work is in its per-coupler quadratures.
+        dy[l + 10] = zero;
     }
 
     /// Kinetic energy of the vehicles with their rotating masses [J].
