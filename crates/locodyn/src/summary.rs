@@ -27,8 +27,10 @@ pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
         .series
         .column("v_mps")
         .map(|c| c.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    let couplers = coupler_extremes(r);
     json!({
         "locodyn_version": crate::VERSION,
+        "couplers": couplers,
         "scenario": sc.name,
         "stop_reason": r.stop.name(),
         "failure": failure,
@@ -89,4 +91,36 @@ pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
             .map(|(n, s)| (n.clone(), json!(s)))
             .collect::<serde_json::Map<String, Value>>(),
     })
+}
+
+/// The largest draft and buff forces over the recorded couplers: value, time, which coupler
+/// and where the train's front was. Null for a rigid train.
+fn coupler_extremes(r: &RunResult) -> Value {
+    let (Some(t), Some(x)) = (r.series.column("t_s"), r.series.column("x_m")) else {
+        return Value::Null;
+    };
+    if r.series.column("coupler1_force_n").is_none() {
+        return Value::Null;
+    }
+    let mut draft: Option<(f64, usize, usize)> = None;
+    let mut buff: Option<(f64, usize, usize)> = None;
+    for j in 1.. {
+        let Some(f) = r.series.column(&format!("coupler{j}_force_n")) else {
+            break;
+        };
+        for (k, &v) in f.iter().enumerate() {
+            if v > 0.0 && draft.is_none_or(|d| v > d.0) {
+                draft = Some((v, j, k));
+            }
+            if v < 0.0 && buff.is_none_or(|b| v < b.0) {
+                buff = Some((v, j, k));
+            }
+        }
+    }
+    let entry = |e: Option<(f64, usize, usize)>| {
+        e.map(|(v, j, k)| {
+            json!({ "force_n": v, "coupler": j, "time_s": t[k], "front_position_m": x[k] })
+        })
+    };
+    json!({ "max_draft": entry(draft), "max_buff": entry(buff) })
 }

@@ -1246,10 +1246,19 @@ fn lower_train(
         0.01,
         false,
     );
+    let initial_slack = match &t.initial_slack {
+        Some(s) => l.choice(
+            s,
+            "train.initial_slack",
+            &[("centred", 0.0), ("bunched", -1.0), ("stretched", 1.0)],
+        ),
+        None => Some(0.0),
+    };
     if !ok {
         return None;
     }
     Some(TrainSpec {
+        initial_slack: initial_slack?,
         vehicles: list,
         initial_position_m: x0?,
         initial_speed_mps: v0?,

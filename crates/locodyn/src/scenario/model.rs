@@ -37,6 +37,8 @@ pub struct TrainSpec {
     pub standstill_speed_mps: f64,
     /// Coupler j joins vehicles j and j + 1; empty: a rigid train.
     pub couplers: Vec<crate::coupler::Coupler>,
+    /// Initial stroke of each coupler as a multiple of its slack: −1 bunched, 0, +1 stretched.
+    pub initial_slack: f64,
 }
 
 /// A piecewise-linear function of time, constant before the first and after the last point.

@@ -456,6 +456,9 @@ pub struct RawTrain {
     pub curve_resistance: Option<SStr>,
     /// Speed scale of the standstill regularisation of resistances (default 0.01 m/s).
     pub standstill_speed: Option<Q>,
+    /// How the couplers' slack stands at the start: "centred" (default), "bunched" (every
+    /// coupler at the buff end of its slack) or "stretched" (at the draft end).
+    pub initial_slack: Option<SStr>,
     /// A [couplers] name: every vehicle gets one longitudinal DOF, coupled by this coupler.
     /// Without it the train is one rigid mass.
     pub coupler: Option<SStr>,

@@ -126,6 +126,8 @@ pub struct System {
     pub supplies: Vec<PlacedSupply>,
     /// The coupled vehicles, if the train has couplers (otherwise it is one rigid mass).
     pub chain: Option<Chain>,
+    /// Initial coupler strokes as a multiple of their slack.
+    initial_slack: f64,
     traction: Vec<TractionSlot>,
     throttle: Schedule,
     ledger_start: usize,
@@ -310,6 +312,7 @@ impl System {
             networks,
             supplies,
             chain,
+            initial_slack: t.initial_slack,
             traction,
             throttle: sc.driver.throttle.clone(),
             ledger_start,
@@ -482,6 +485,9 @@ impl System {
         if let Some(c) = &self.chain {
             for i in 1..self.train.vehicles.len() {
                 y[c.speed0 + i - 1] = v_mps;
+            }
+            for (j, k) in c.couplers.iter().enumerate() {
+                y[c.stroke0 + j] = self.initial_slack * k.slack_m;
             }
         }
         for sp in &self.supplies {
