@@ -21,6 +21,7 @@ pub mod text;
 pub mod track;
 pub mod train;
 pub mod units;
+pub mod vertical;
 
 /// The embedded default scenario of `locodyn run`.
 pub const DEFAULT_SCENARIO: &str = include_str!("../../../scenarios/default.toml");

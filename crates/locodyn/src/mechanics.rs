@@ -20,6 +20,10 @@
 
 use crate::contact::{AxleRole, ContactLaw, RailCondition};
 use crate::motor::{MotorModel, MotorOutput};
+use crate::vertical::{RailSide, VerticalTrack};
+
+/// States of a wheel's vertical model.
+const VERTICAL: usize = VerticalTrack::STATES.len();
 use crate::real::Real;
 use crate::track::Track;
 
@@ -53,6 +57,8 @@ pub struct Wheel {
     pub offset_m: f64,
     /// The first axle of the train (rail condition: leading axle).
     pub leading: bool,
+    /// The rail it runs on, for the irregularity under it.
+    pub side: RailSide,
 }
 
 /// A motor: torque on a node through a ratio (T_node = ratio × T_motor, ω_motor = ratio ×
@@ -104,6 +110,10 @@ pub struct Network {
     /// The vehicle (consist position from 0) that carries the drive; its wheels' offsets are
     /// measured from that vehicle's front.
     pub vehicle: usize,
+    /// The vertical wheel-track model of the wheels, if the dynamic wheel load is wanted.
+    pub vertical: Option<VerticalTrack>,
+    /// Index of the first vertical state; wheel k's are at vertical0 + 6k.
+    pub vertical0: usize,
     /// Index of the first node speed; node k is at omega0 + k.
     pub omega0: usize,
     /// Index of the first twist; spring k is at theta0 + k.
@@ -135,10 +145,14 @@ pub struct NetworkPowers<S> {
     pub converter_loss: S,
     pub damping: S,
     pub contact: S,
+    /// Work of the track irregularity on the vertical model.
+    pub track_input: S,
+    /// Taken up by the vertical model's contacts and dissipated by its suspensions.
+    pub vertical_absorbed: S,
 }
 
 impl Network {
-    /// Nodes, springs and motor states.
+    /// Nodes, springs, motor states and vertical states.
     pub fn state_count(&self) -> usize {
         self.nodes.len()
             + self.springs.len()
@@ -147,6 +161,42 @@ impl Network {
                 .iter()
                 .map(|m| m.motor.model.state_count())
                 .sum::<usize>()
+            + self.vertical_state_count()
+    }
+
+    pub fn vertical_state_count(&self) -> usize {
+        if self.vertical.is_some() {
+            VERTICAL * self.wheels.len()
+        } else {
+            0
+        }
+    }
+
+    /// The rail-top irregularity under wheel k and its rate at train speed v.
+    #[inline]
+    fn profile_under<S: Real>(&self, k: usize, v: S, site: WheelSite) -> (S, S) {
+        match &site.track.profile {
+            Some(p) => {
+                let w = &self.wheels[k];
+                let (eta, slope) = p.eval(S::from(site.x_m - w.offset_m), w.side);
+                (eta, slope * v)
+            }
+            None => (S::zero(), S::zero()),
+        }
+    }
+
+    /// The wheel load of wheel k [N]: static, plus the vertical model's dynamic part.
+    #[inline]
+    pub fn wheel_load<S: Real>(&self, k: usize, y: &[S], v: S, site: WheelSite) -> S {
+        let w = &self.wheels[k];
+        match &self.vertical {
+            Some(vt) => {
+                let (eta, rate) = self.profile_under(k, v, site);
+                let x = &y[self.vertical0 + VERTICAL * k..self.vertical0 + VERTICAL * (k + 1)];
+                vt.dynamic_load(x, eta, rate, w.load_n).0 + w.load_n
+            }
+            None => S::from(w.load_n),
+        }
     }
 
     /// The outputs of motor j at state y, the derivatives of its own states written to `dx`
@@ -210,7 +260,7 @@ impl Network {
         };
         let factor = site.rail.factor(site.t, xw, role, site.track.curvature(xw));
         let force = match &self.contact {
-            Some(c) => c.longitudinal(S::from(w.load_n), slip, v, factor),
+            Some(c) => c.longitudinal(self.wheel_load(k, y, v, site), slip, v, factor),
             None => S::zero(),
         };
         (force, slip)
@@ -240,6 +290,8 @@ impl Network {
             converter_loss: S::zero(),
             damping: S::zero(),
             contact: S::zero(),
+            track_input: S::zero(),
+            vertical_absorbed: S::zero(),
         };
         for (k, s) in self.springs.iter().enumerate() {
             let (torque, rate) = self.spring_torque(k, y);
@@ -247,6 +299,21 @@ impl Network {
             dy[self.omega0 + s.from] -= torque / s.ratio;
             dy[self.omega0 + s.to] += torque;
             p.damping += rate * rate * s.damping_nmsprad;
+        }
+        if let Some(vt) = &self.vertical {
+            for (k, w) in self.wheels.iter().enumerate() {
+                let (eta, rate) = self.profile_under(k, v, site);
+                let i = self.vertical0 + VERTICAL * k;
+                let out = vt.rhs(
+                    &y[i..i + VERTICAL],
+                    eta,
+                    rate,
+                    w.load_n,
+                    &mut dy[i..i + VERTICAL],
+                );
+                p.track_input += out.track_input_w;
+                p.vertical_absorbed += out.absorbed_w;
+            }
         }
         for (k, w) in self.wheels.iter().enumerate() {
             let (f, slip) = self.wheel_force(k, y, v, site);
@@ -294,12 +361,22 @@ impl Network {
             .enumerate()
             .map(|(k, n)| 0.5 * n.inertia_kgm2 * y[self.omega0 + k].powi(2))
             .sum();
-        let ela = self
+        let ela: f64 = self
             .springs
             .iter()
             .enumerate()
             .map(|(k, s)| 0.5 * s.stiffness_nmprad * y[self.theta0 + k].powi(2))
             .sum();
-        (kin, ela)
+        let vert: f64 = match &self.vertical {
+            Some(vt) => (0..self.wheels.len())
+                .map(|k| {
+                    vt.stored_energy(
+                        &y[self.vertical0 + VERTICAL * k..self.vertical0 + VERTICAL * (k + 1)],
+                    )
+                })
+                .sum(),
+            None => 0.0,
+        };
+        (kin, ela + vert)
     }
 }

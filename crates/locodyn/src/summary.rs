@@ -58,6 +58,8 @@ pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
             "electrical_energy_change_j": l.electrical_energy_change_j,
             "electrical_residual_j": l.electrical_residual_j,
             "coupler_work_j": l.coupler_work_j,
+            "track_input_work_j": l.track_input_work_j,
+            "vertical_absorbed_j": l.vertical_absorbed_j,
             "residual_j": l.residual_j,
             "gravity_work_plus_potential_change_j": l.gravity_consistency_j,
         },

@@ -65,6 +65,8 @@ pub struct Track {
     curv_x: Vec<f64>,
     curv_k: Vec<f64>,
     cant: Vec<f64>,
+    /// The rails' vertical irregularity, if the scenario generates one.
+    pub profile: Option<crate::vertical::RailProfile>,
 }
 
 /// Why a track description cannot be used.

@@ -1370,15 +1370,29 @@ fn lower_drives(
             let r = l.positive(&w.radius, Expect::LENGTH, &g("radius"), false);
             let q = l.positive(&w.load, Expect::FORCE, &g("load"), false);
             let off = l.opt_positive(&w.offset, Expect::LENGTH, &g("offset"), 0.0, true);
-            match (node, r, q, off) {
-                (Some(node), Some(radius_m), Some(load_n), Some(offset_m)) => wheels.push(Wheel {
-                    name: w.name.get().trim().to_string(),
-                    node,
-                    radius_m,
-                    load_n,
-                    offset_m,
-                    leading: w.leading.unwrap_or(false),
-                }),
+            let side = match &w.side {
+                Some(s) => l.choice(
+                    s,
+                    &g("side"),
+                    &[
+                        ("left", crate::vertical::RailSide::Left),
+                        ("right", crate::vertical::RailSide::Right),
+                        ("centre", crate::vertical::RailSide::Centre),
+                    ],
+                ),
+                None => Some(crate::vertical::RailSide::Centre),
+            };
+            match (node, r, q, off, side) {
+                (Some(node), Some(radius_m), Some(load_n), Some(offset_m), Some(side)) => wheels
+                    .push(Wheel {
+                        side,
+                        name: w.name.get().trim().to_string(),
+                        node,
+                        radius_m,
+                        load_n,
+                        offset_m,
+                        leading: w.leading.unwrap_or(false),
+                    }),
                 _ => ok = false,
             }
         }
@@ -1486,7 +1500,86 @@ fn lower_drives(
             ok = false;
             continue;
         };
+        let vertical = match &d.vertical {
+            None => Some(None),
+            Some(v) => {
+                let g = |k: &str| f(&format!("vertical.{k}"));
+                let ms = l.positive(&v.sprung_mass, Expect::MASS, &g("sprung_mass"), false);
+                let mw = l.positive(&v.unsprung_mass, Expect::MASS, &g("unsprung_mass"), false);
+                let kp = l.positive(
+                    &v.primary_stiffness,
+                    Expect::STIFFNESS,
+                    &g("primary_stiffness"),
+                    false,
+                );
+                let cp = l.opt_positive(
+                    &v.primary_damping,
+                    Expect::FORCE_PER_SPEED,
+                    &g("primary_damping"),
+                    0.0,
+                    true,
+                );
+                let mr = l.positive(&v.rail_mass, Expect::MASS, &g("rail_mass"), false);
+                let kr = l.opt_positive(
+                    &v.rail_stiffness,
+                    Expect::STIFFNESS,
+                    &g("rail_stiffness"),
+                    5e7,
+                    false,
+                );
+                let cr = l.opt_positive(
+                    &v.rail_damping,
+                    Expect::FORCE_PER_SPEED,
+                    &g("rail_damping"),
+                    0.2e6,
+                    true,
+                );
+                let kh = l.opt_positive(
+                    &v.contact_stiffness,
+                    Expect::STIFFNESS,
+                    &g("contact_stiffness"),
+                    1e9,
+                    false,
+                );
+                let ch = l.opt_positive(
+                    &v.contact_damping,
+                    Expect::FORCE_PER_SPEED,
+                    &g("contact_damping"),
+                    1e4,
+                    true,
+                );
+                match (ms, mw, kp, cp, mr, kr, cr, kh, ch) {
+                    (
+                        Some(ms),
+                        Some(mw),
+                        Some(kp),
+                        Some(cp),
+                        Some(mr),
+                        Some(kr),
+                        Some(cr),
+                        Some(kh),
+                        Some(ch),
+                    ) => Some(Some(crate::vertical::VerticalTrack {
+                        sprung_mass_kg: ms,
+                        unsprung_mass_kg: mw,
+                        primary_stiffness_npm: kp,
+                        primary_damping_nspm: cp,
+                        rail_mass_kg: mr,
+                        rail_stiffness_npm: kr,
+                        rail_damping_nspm: cr,
+                        contact_stiffness_npm: kh,
+                        contact_damping_nspm: ch,
+                    })),
+                    _ => None,
+                }
+            }
+        };
+        let Some(vertical) = vertical else {
+            ok = false;
+            continue;
+        };
         out.push(DriveSpec {
+            vertical,
             vehicle,
             name: dname.clone(),
             nodes,
@@ -1768,8 +1861,15 @@ fn lower_track(l: &mut Lower, raw: &RawTrack, law: Option<CurveResistanceLaw>) -
         return None;
     }
     let curve_list: Vec<Curve> = curves.iter().map(|(_, c)| c.clone()).collect();
+    let profile = match &raw.irregularity {
+        None => None,
+        Some(ir) => Some(lower_irregularity(l, ir)?),
+    };
     match Track::new(&gradients, &curve_list) {
-        Ok(t) => Some(t),
+        Ok(mut t) => {
+            t.profile = profile;
+            Some(t)
+        }
         Err(e) => {
             let span = match &e {
                 crate::track::TrackError::GradientOrder(i) => raw.gradients[*i].from.0.span(),
@@ -1777,6 +1877,57 @@ fn lower_track(l: &mut Lower, raw: &RawTrack, law: Option<CurveResistanceLaw>) -
                 | crate::track::TrackError::CurveGeometry(i, _) => curves[*i].0.clone(),
             };
             l.err(span, format!("track: {e}"), None);
+            None
+        }
+    }
+}
+
+/// Generates the rails' vertical irregularity of [track.irregularity].
+fn lower_irregularity(l: &mut Lower, ir: &RawIrregularity) -> Option<crate::vertical::RailProfile> {
+    let f = |k: &str| format!("track.irregularity.{k}");
+    let class = *ir.class.get();
+    if !(1..=6).contains(&class) {
+        l.err(
+            ir.class.span(),
+            format!("`{}` must be an FRA class from 1 to 6", f("class")),
+            None,
+        );
+        return None;
+    }
+    let seed = ir.seed.as_ref().map_or(1, |s| *s.get());
+    let start = l.opt(&ir.start, Expect::LENGTH, &f("start"), 0.0)?;
+    let length = l.positive(&ir.length, Expect::LENGTH, &f("length"), false)?;
+    let spacing = l.opt_positive(&ir.spacing, Expect::LENGTH, &f("spacing"), 0.25, false)?;
+    let lo = l.opt_positive(
+        &ir.min_wavelength,
+        Expect::LENGTH,
+        &f("min_wavelength"),
+        1.524,
+        false,
+    )?;
+    let hi = l.opt_positive(
+        &ir.max_wavelength,
+        Expect::LENGTH,
+        &f("max_wavelength"),
+        304.8,
+        false,
+    )?;
+    match crate::irregularity::generate(
+        crate::irregularity::FRA_CLASSES[class as usize - 1],
+        length,
+        spacing,
+        lo,
+        hi,
+        seed as u64,
+    ) {
+        Ok(rec) => Some(crate::vertical::RailProfile {
+            start_m: start,
+            spacing_m: spacing,
+            vertical_m: rec.vertical_m,
+            cross_level_m: rec.cross_level_m,
+        }),
+        Err(e) => {
+            l.err(ir.length.0.span(), format!("track.irregularity: {e}"), None);
             None
         }
     }

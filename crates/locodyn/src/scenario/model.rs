@@ -237,6 +237,7 @@ pub struct DriveSpec {
     pub springs: Vec<crate::mechanics::Spring>,
     pub wheels: Vec<crate::mechanics::Wheel>,
     pub motors: Vec<crate::mechanics::Motor>,
+    pub vertical: Option<crate::vertical::VerticalTrack>,
 }
 
 /// A named supply.

@@ -220,6 +220,8 @@ pub struct RawWheel {
     pub offset: Option<Q>,
     /// The train's first axle, for the rail condition (default false).
     pub leading: Option<bool>,
+    /// "left", "right" or "centre" (default): the rail whose irregularity it feels.
+    pub side: Option<SStr>,
 }
 
 /// A motor of a drive: torque on a node through a ratio.
@@ -318,6 +320,8 @@ pub struct RawDrive {
     pub wheels: Vec<RawWheel>,
     #[serde(default)]
     pub motors: Vec<RawMotor>,
+    /// The vertical wheel-track model of the drive's wheels (dynamic wheel load).
+    pub vertical: Option<RawVertical>,
 }
 
 /// A trailing load for `locodyn curve`: `trailing` (a mass) of one `vehicle` type, or a
@@ -536,6 +540,42 @@ pub struct RawTrack {
     pub gradients: Vec<RawGradient>,
     #[serde(default)]
     pub curves: Vec<RawCurve>,
+    /// A generated vertical irregularity of the rails (FRA class PSDs), for the drives' vertical
+    /// wheel-track models.
+    pub irregularity: Option<RawIrregularity>,
+}
+
+/// `class` (FRA 1 to 6), `seed` (default 1), `start` (default 0 m), `length`, `spacing`
+/// (default 0.25 m), `min_wavelength` (default 1.524 m), `max_wavelength` (default 304.8 m).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawIrregularity {
+    pub class: Sp<i64>,
+    pub seed: Option<Sp<i64>>,
+    pub start: Option<Q>,
+    pub length: Q,
+    pub spacing: Option<Q>,
+    pub min_wavelength: Option<Q>,
+    pub max_wavelength: Option<Q>,
+}
+
+/// The vertical wheel-track model of a drive's wheels (per wheel): `sprung_mass` (the share of
+/// bogie and car body on the wheel's primary suspension), `unsprung_mass`,
+/// `primary_stiffness`, `primary_damping` (default 0), `rail_mass` (effective), `rail_stiffness`
+/// (default 5e7 N/m), `rail_damping` (default 2e5 N s/m), `contact_stiffness` (default 1e9 N/m),
+/// `contact_damping` (default 1e4 N s/m); the defaults are seed-001 Table 3.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawVertical {
+    pub sprung_mass: Q,
+    pub unsprung_mass: Q,
+    pub primary_stiffness: Q,
+    pub primary_damping: Option<Q>,
+    pub rail_mass: Q,
+    pub rail_stiffness: Option<Q>,
+    pub rail_damping: Option<Q>,
+    pub contact_stiffness: Option<Q>,
+    pub contact_damping: Option<Q>,
 }
 
 /// A point of the throttle schedule.

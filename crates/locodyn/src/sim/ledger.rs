@@ -5,7 +5,9 @@
 //! is the energy drawn from lines, catenaries and DC links (an ideal motor's work counts as its
 //! input) and ΔE_electric the change of the motors' magnetic and the DC links' capacitor
 //! energy. W_couplers, the energy the couplers take up (their elastic energy and the draft gears'
-//! hysteresis), is a sink like the dissipations. The electrical side closes on its own too: E_electrical = W_motor + D_motors +
+//! hysteresis), is a sink like the dissipations; so is what the vertical wheel-track models'
+//! contacts and suspensions take up, while the track irregularity's work on them is a source.
+//! Their masses' and suspensions' energy counts with the drives' elastic energy. The electrical side closes on its own too: E_electrical = W_motor + D_motors +
 //! D_converters + ΔE_electric. The work and dissipation
 //! terms are quadratures integrated with the dynamics and the energies are evaluated from the
 //! initial and final states (E_pot from the track's elevation, not from the integrated gravity
@@ -39,6 +41,10 @@ pub struct EnergyLedger {
     pub electrical_residual_j: f64,
     /// Energy taken up by the couplers (elastic and hysteresis) [J].
     pub coupler_work_j: f64,
+    /// Work of the track irregularity on the vertical wheel-track models [J].
+    pub track_input_work_j: f64,
+    /// Taken up by their contacts and dissipated by their suspensions [J].
+    pub vertical_absorbed_j: f64,
     /// ΔE_kin + ΔE_pot − W_traction + D_resistance + D_curve.
     pub residual_j: f64,
     /// |residual| divided by the largest term of the balance.
@@ -70,6 +76,8 @@ impl EnergyLedger {
         let d_m = q(LedgerTerm::MotorLoss);
         let d_v = q(LedgerTerm::ConverterLoss);
         let w_c = q(LedgerTerm::CouplerWork);
+        let w_track = q(LedgerTerm::TrackInputWork);
+        let d_vert = q(LedgerTerm::VerticalAbsorbed);
         let delec = system.electrical_energy(y1) - system.electrical_energy(y0);
         let residual = dkin + dpot + drot + dela + delec - w_t - e_in
             + d_r
@@ -78,9 +86,12 @@ impl EnergyLedger {
             + d_k
             + d_m
             + d_v
-            + w_c;
+            + w_c
+            - w_track
+            + d_vert;
         let largest = [
             dkin, dpot, drot, dela, delec, w_t, e_in, w_m, d_r, d_c, d_d, d_k, d_m, d_v, w_c,
+            w_track, d_vert,
         ]
         .iter()
         .fold(0.0f64, |a, b| a.max(b.abs()));
@@ -102,6 +113,8 @@ impl EnergyLedger {
             electrical_energy_change_j: delec,
             electrical_residual_j: e_in - w_m - d_m - d_v - delec,
             coupler_work_j: w_c,
+            track_input_work_j: w_track,
+            vertical_absorbed_j: d_vert,
             residual_j: residual,
             balance_rel_error: if largest > 0.0 {
                 residual.abs() / largest

@@ -43,10 +43,14 @@ pub enum LedgerTerm {
     ConverterLoss,
     /// ∫ F ẋ dt into the couplers (their elastic energy and their draft gears' hysteresis).
     CouplerWork,
+    /// ∫ ΔN η̇ dt: work of the track irregularity on the vertical wheel-track models.
+    TrackInputWork,
+    /// ∫ (ΔN δ̇ + c u̇²) dt: taken up by their contacts, dissipated by their suspensions.
+    VerticalAbsorbed,
 }
 
 impl LedgerTerm {
-    pub const ALL: [LedgerTerm; 11] = [
+    pub const ALL: [LedgerTerm; 13] = [
         LedgerTerm::TractionWork,
         LedgerTerm::ResistanceDissipation,
         LedgerTerm::CurveDissipation,
@@ -58,6 +62,8 @@ impl LedgerTerm {
         LedgerTerm::MotorLoss,
         LedgerTerm::ConverterLoss,
         LedgerTerm::CouplerWork,
+        LedgerTerm::TrackInputWork,
+        LedgerTerm::VerticalAbsorbed,
     ];
     pub fn key(self) -> &'static str {
         match self {
@@ -72,6 +78,8 @@ impl LedgerTerm {
             LedgerTerm::MotorLoss => "motor_loss_j",
             LedgerTerm::ConverterLoss => "converter_loss_j",
             LedgerTerm::CouplerWork => "coupler_work_j",
+            LedgerTerm::TrackInputWork => "track_input_work_j",
+            LedgerTerm::VerticalAbsorbed => "vertical_absorbed_j",
         }
     }
 }
@@ -214,6 +222,11 @@ impl System {
                         .iter()
                         .map(|m| m.model.state_count())
                         .sum::<usize>()
+                    + if d.vertical.is_some() {
+                        crate::vertical::VerticalTrack::STATES.len() * d.wheels.len()
+                    } else {
+                        0
+                    }
             })
             .sum();
         let mut supplies = Vec::new();
@@ -262,7 +275,21 @@ impl System {
                     link,
                 });
             }
+            let vertical0 = state_names.len();
+            if d.vertical.is_some() {
+                for w in &d.wheels {
+                    for (q, nom) in crate::vertical::VerticalTrack::STATES
+                        .iter()
+                        .zip([1e-4, 1e-2, 1e-4, 1e-2, 1e-4, 1e-2])
+                    {
+                        state_names.push(format!("{}_{q}", w.name));
+                        nominal.push(nom);
+                    }
+                }
+            }
             networks.push(Network {
+                vertical: d.vertical.clone(),
+                vertical0,
                 nodes: d.nodes.clone(),
                 springs: d.springs.clone(),
                 wheels: d.wheels.clone(),
@@ -548,6 +575,9 @@ impl System {
             for w in &net.wheels {
                 v.push(format!("{}_force_n", w.name));
                 v.push(format!("{}_slip_velocity_mps", w.name));
+                if net.vertical.is_some() {
+                    v.push(format!("{}_load_n", w.name));
+                }
             }
             for pm in &net.motors {
                 motor += 1;
@@ -606,7 +636,7 @@ impl System {
             .map(|n| {
                 n.nodes.len()
                     + n.springs.len()
-                    + 2 * n.wheels.len()
+                    + (2 + usize::from(n.vertical.is_some())) * n.wheels.len()
                     + n.motors
                         .iter()
                         .map(|m| 5 + 3 * usize::from(Self::is_electrical(m)))
@@ -780,6 +810,7 @@ impl System {
         }
         let (mut motor, mut damping, mut contact) = (zero, zero, zero);
         let (mut input, mut motor_loss, mut converter_loss) = (zero, zero, zero);
+        let (mut track_input, mut vertical) = (zero, zero);
         for net in &self.networks {
             let iv = self.vehicle_speed_index(net.vehicle);
             let site = self.site(t, self.vehicle_front(y, net.vehicle).re());
@@ -791,6 +822,8 @@ impl System {
             input += p.input;
             motor_loss += p.motor_loss;
             converter_loss += p.converter_loss;
+            track_input += p.track_input;
+            vertical += p.vertical_absorbed;
         }
         for sp in &self.supplies {
             let n = sp.supply.state_count();
@@ -859,6 +892,8 @@ impl System {
         dy[l + 9] = converter_loss;
         // A chain's coupler work is in its per-coupler quadratures.
         dy[l + 10] = zero;
+        dy[l + 11] = track_input;
+        dy[l + 12] = vertical;
     }
 
     /// Kinetic energy of the vehicles with their rotating masses [J].
@@ -940,15 +975,16 @@ impl System {
                 k += 1;
             }
             for i in 0..net.wheels.len() {
-                let (f, slip) = net.wheel_force(
-                    i,
-                    y,
-                    y[self.vehicle_speed_index(net.vehicle)],
-                    self.site(t, self.vehicle_front(y, net.vehicle)),
-                );
+                let v = y[self.vehicle_speed_index(net.vehicle)];
+                let site = self.site(t, self.vehicle_front(y, net.vehicle));
+                let (f, slip) = net.wheel_force(i, y, v, site);
                 out[k] = f;
                 out[k + 1] = slip;
                 k += 2;
+                if net.vertical.is_some() {
+                    out[k] = net.wheel_load(i, y, v, site);
+                    k += 1;
+                }
             }
             for (j, pm) in net.motors.iter().enumerate() {
                 let o = net.motor_signals(j, t, y, &inputs.motor_torque_nm);
@@ -985,16 +1021,13 @@ impl System {
         }
         for net in self.networks.iter().filter(|n| !n.wheels.is_empty()) {
             let (mut f, mut slip, mut load) = (0.0, 0.0, 0.0);
-            for (i, w) in net.wheels.iter().enumerate() {
-                let (fi, si) = net.wheel_force(
-                    i,
-                    y,
-                    y[self.vehicle_speed_index(net.vehicle)],
-                    self.site(t, self.vehicle_front(y, net.vehicle)),
-                );
+            for i in 0..net.wheels.len() {
+                let v = y[self.vehicle_speed_index(net.vehicle)];
+                let site = self.site(t, self.vehicle_front(y, net.vehicle));
+                let (fi, si) = net.wheel_force(i, y, v, site);
                 f += fi;
                 slip += si;
-                load += w.load_n;
+                load += net.wheel_load(i, y, v, site);
             }
             slip /= net.wheels.len() as f64;
             let v = y[self.vehicle_speed_index(net.vehicle)];
