@@ -104,7 +104,13 @@ fn dominant(system: &System, keep: &[usize], v: &DVector<Complex<f64>>) -> Vec<S
 pub fn modes(system: &System, y: &[f64], inputs: &Inputs) -> Modes {
     let keep = dynamic_states(system);
     let a = jacobian(system, y, inputs, &keep);
-    let eig = a.clone().complex_eigenvalues();
+    // faer's QR algorithm: nalgebra's Schur iteration has no iteration limit and did not end on
+    // the EU11 with a soft vertical track model.
+    let n = a.nrows();
+    let eig: Vec<Complex<f64>> = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)])
+        .eigenvalues()
+        .map(|v| v.iter().map(|c| Complex::new(c.re, c.im)).collect())
+        .unwrap_or_default();
     let largest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
     let mut modes = Vec::new();
     let mut real_modes = Vec::new();
