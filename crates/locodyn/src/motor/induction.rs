@@ -162,7 +162,7 @@ impl InductionMachine {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Seed-001 Table 2 with L_m read as 3/2 of the printed value (docs/validation.md).

@@ -475,17 +475,6 @@ fn field_oriented<S: Real>(
 mod tests {
     use super::*;
 
-    fn machine() -> InductionMachine {
-        InductionMachine {
-            pole_pairs: 3.0,
-            stator_inductance_h: 0.00471605,
-            rotor_inductance_h: 0.00479105,
-            magnetising_inductance_h: 1.5 * 0.0031007,
-            stator_resistance_ohm: 0.03876,
-            rotor_resistance_ohm: 0.02133,
-        }
-    }
-
     fn foc_drive() -> (InductionDrive, FieldOriented) {
         let fo = FieldOriented {
             rated_rotor_flux_wb: 3.0,
@@ -496,7 +485,7 @@ mod tests {
         };
         (
             InductionDrive {
-                machine: machine(),
+                machine: super::induction::tests::eu11(),
                 control: InductionControl::FieldOriented(fo.clone()),
                 inverter: Inverter {
                     modulation: Modulation::SpaceVector,
