@@ -40,10 +40,92 @@ pub struct Spring {
     pub name: String,
     pub from: usize,
     pub to: usize,
+    /// The stiffness of the linear law, or of the backlash law in contact; for a curve its
+    /// slope at zero twist (for the modal energy weights).
     pub stiffness_nmprad: f64,
     pub damping_nmsprad: f64,
     /// Speed ratio from → to (a gear mesh); 1 for a coupling or a shaft.
     pub ratio: f64,
+    pub law: SpringLaw,
+}
+
+/// The elastic torque of a spring against its twist.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SpringLaw {
+    /// T = k θ.
+    Linear,
+    /// A gear mesh with total clearance b: T = k (θ ∓ b/2) beyond ±b/2, nothing (not even
+    /// damping) inside the gap.
+    Backlash { clearance_rad: f64 },
+    /// A piecewise-linear curve through (θ_i, T_i), rising, through the origin, continued with
+    /// its end slopes.
+    Curve { points: Vec<(f64, f64)> },
+}
+
+impl Spring {
+    /// Elastic torque and whether the damper acts (the backlash gap carries nothing).
+    #[inline]
+    pub fn elastic_torque<S: Real>(&self, twist: S) -> (S, bool) {
+        match &self.law {
+            SpringLaw::Linear => (twist * self.stiffness_nmprad, true),
+            SpringLaw::Backlash { clearance_rad } => {
+                let half = 0.5 * clearance_rad;
+                if twist.re() > half {
+                    ((twist - half) * self.stiffness_nmprad, true)
+                } else if twist.re() < -half {
+                    ((twist + half) * self.stiffness_nmprad, true)
+                } else {
+                    (S::zero(), false)
+                }
+            }
+            SpringLaw::Curve { points } => {
+                let xr = twist.re();
+                let k = points
+                    .windows(2)
+                    .position(|w| xr <= w[1].0)
+                    .unwrap_or(points.len() - 2);
+                let ((x0, t0), (x1, t1)) = (points[k], points[k + 1]);
+                ((twist - x0) * ((t1 - t0) / (x1 - x0)) + t0, true)
+            }
+        }
+    }
+
+    /// Elastic energy ∫₀^θ T dθ' [J].
+    pub fn elastic_energy(&self, twist: f64) -> f64 {
+        match &self.law {
+            SpringLaw::Linear => 0.5 * self.stiffness_nmprad * twist * twist,
+            SpringLaw::Backlash { clearance_rad } => {
+                let d = (twist.abs() - 0.5 * clearance_rad).max(0.0);
+                0.5 * self.stiffness_nmprad * d * d
+            }
+            SpringLaw::Curve { .. } => {
+                // Exact for a piecewise-linear torque: the trapezoids between the breakpoints
+                // passed on the way from 0 to θ.
+                let (a, b) = if twist >= 0.0 {
+                    (0.0, twist)
+                } else {
+                    (twist, 0.0)
+                };
+                let mut cuts = vec![a];
+                if let SpringLaw::Curve { points } = &self.law {
+                    cuts.extend(points.iter().map(|p| p.0).filter(|&x| x > a && x < b));
+                }
+                cuts.push(b);
+                let area: f64 = cuts
+                    .windows(2)
+                    .map(|w| {
+                        0.5 * (w[1] - w[0])
+                            * (self.elastic_torque(w[0]).0 + self.elastic_torque(w[1]).0)
+                    })
+                    .sum();
+                if twist >= 0.0 {
+                    area
+                } else {
+                    -area
+                }
+            }
+        }
+    }
 }
 
 /// A wheel on the rail: its node's rotation drives the train through the contact.
@@ -236,15 +318,18 @@ impl Network {
         self.motor_output(j, t, y, torques, &mut dx[..n])
     }
 
-    /// Spring torque [N m] and twist rate [rad/s] at state y.
+    /// Spring torque [N m], twist rate [rad/s] and damper dissipation [W] at state y.
     #[inline]
-    pub fn spring_torque<S: Real>(&self, k: usize, y: &[S]) -> (S, S) {
+    pub fn spring_torque<S: Real>(&self, k: usize, y: &[S]) -> (S, S, S) {
         let s = &self.springs[k];
         let rate = y[self.omega0 + s.from] / s.ratio - y[self.omega0 + s.to];
-        (
-            y[self.theta0 + k] * s.stiffness_nmprad + rate * s.damping_nmsprad,
-            rate,
-        )
+        let (elastic, damped) = s.elastic_torque(y[self.theta0 + k]);
+        let damping = if damped {
+            rate * s.damping_nmsprad
+        } else {
+            S::zero()
+        };
+        (elastic + damping, rate, damping * rate)
     }
 
     /// Creep force of wheel k [N] and its slip velocity [m/s].
@@ -294,11 +379,11 @@ impl Network {
             vertical_absorbed: S::zero(),
         };
         for (k, s) in self.springs.iter().enumerate() {
-            let (torque, rate) = self.spring_torque(k, y);
+            let (torque, rate, dissipation) = self.spring_torque(k, y);
             dy[self.theta0 + k] = rate;
             dy[self.omega0 + s.from] -= torque / s.ratio;
             dy[self.omega0 + s.to] += torque;
-            p.damping += rate * rate * s.damping_nmsprad;
+            p.damping += dissipation;
         }
         if let Some(vt) = &self.vertical {
             for (k, w) in self.wheels.iter().enumerate() {
@@ -365,7 +450,7 @@ impl Network {
             .springs
             .iter()
             .enumerate()
-            .map(|(k, s)| 0.5 * s.stiffness_nmprad * y[self.theta0 + k].powi(2))
+            .map(|(k, s)| s.elastic_energy(y[self.theta0 + k]))
             .sum();
         let vert: f64 = match &self.vertical {
             Some(vt) => (0..self.wheels.len())

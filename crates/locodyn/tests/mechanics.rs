@@ -109,6 +109,46 @@ fn an_undamped_network_conserves_energy() {
     assert!(l.balance_rel_error < 1e-8, "{l:?}");
 }
 
+/// A backlash and a piecewise-linear spring in the same chain: the energy balance still closes
+/// (their elastic energy is the integral of their characteristic), and in the backlash gap the
+/// spring carries no torque.
+#[test]
+fn backlash_and_curve_springs_conserve_energy() {
+    let text = CHAIN
+        .replace(
+            "{ name = \"ab\", from = \"a\", to = \"b\", stiffness = \"1e5 N*m/rad\" }",
+            "{ name = \"ab\", from = \"a\", to = \"b\", stiffness = \"1e5 N*m/rad\", backlash = \"2 mrad\" }",
+        )
+        .replace(
+            "{ name = \"bc\", from = \"b\", to = \"c\", stiffness = \"3e5 N*m/rad\" }",
+            "{ name = \"bc\", from = \"b\", to = \"c\", curve = [[\"-10 mrad\", \"-6000 N*m\"], [\"0 rad\", \"0 N*m\"], [\"1 mrad\", \"300 N*m\"], [\"10 mrad\", \"6000 N*m\"]] }",
+        );
+    assert!(text.contains("backlash") && text.contains("curve"));
+    let sc = load(
+        &text,
+        &["stop.time=5 s", "solver.rtol=1e-10", "solver.atol=1e-12"],
+    );
+    let r = sim::run(&sc, &mut |_| {}).unwrap();
+    let l = &r.ledger;
+    assert!(l.balance_rel_error < 1e-7, "{l:?}");
+    let twist = r
+        .final_state
+        .iter()
+        .zip(&r.state_names)
+        .find(|(_, n)| n.as_str() == "ab_twist_rad")
+        .map(|(v, _)| *v)
+        .unwrap();
+    let torque = *r.series.column("ab_torque_nm").unwrap().last().unwrap();
+    if twist.abs() < 1e-3 {
+        assert_eq!(torque, 0.0);
+    } else {
+        assert!((torque - 1e5 * (twist - 1e-3 * twist.signum())).abs() < 1e-6 * torque.abs());
+    }
+    // The backlash opens and closes during the run: some samples in the gap, some out.
+    let t_ab = r.series.column("ab_torque_nm").unwrap();
+    assert!(t_ab.iter().any(|&t| t == 0.0) && t_ab.iter().any(|&t| t != 0.0));
+}
+
 /// The dual-number Jacobian against central differences of the full SD1 model.
 #[test]
 fn linearisation_matches_finite_differences() {
@@ -156,7 +196,7 @@ fn sd1_steady_state_and_modal_structure() {
     let net = &system.networks[0];
     let r_fres = 0.625 * 52000.0;
     for (k, want) in [(0, r_fres), (1, r_fres), (2, r_fres), (3, r_fres / 2.0)] {
-        let (torque, _) = net.spring_torque(k, &y);
+        let (torque, _, _) = net.spring_torque(k, &y);
         assert!(
             (torque - want).abs() < 1e-4 * want,
             "spring {k}: {torque} vs {want}"

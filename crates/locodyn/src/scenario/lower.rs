@@ -1268,6 +1268,98 @@ fn lower_train(
     })
 }
 
+/// A spring's stiffness and law: `stiffness` (linear, or with `backlash`) or a `curve`.
+fn lower_spring_law(
+    l: &mut Lower,
+    s: &RawSpring,
+    g: &dyn Fn(&str) -> String,
+) -> Option<(f64, crate::mechanics::SpringLaw)> {
+    use crate::mechanics::SpringLaw;
+    const ANGLE: Expect = Expect {
+        dim: Dim::ANGLE,
+        si_unit: "rad",
+        what: "angle",
+    };
+    match (&s.stiffness, &s.curve) {
+        (Some(k), None) => {
+            let k = l.positive(k, Expect::TORSIONAL_STIFFNESS, &g("stiffness"), false)?;
+            match &s.backlash {
+                None => Some((k, SpringLaw::Linear)),
+                Some(b) => {
+                    let b = l.positive(b, ANGLE, &g("backlash"), false)?;
+                    Some((k, SpringLaw::Backlash { clearance_rad: b }))
+                }
+            }
+        }
+        (None, Some(c)) => {
+            if let Some(b) = &s.backlash {
+                l.err(
+                    b.0.span(),
+                    format!(
+                        "`{}`: give the clearance in the curve itself (a flat piece)",
+                        g("backlash")
+                    ),
+                    None,
+                );
+                return None;
+            }
+            let mut points = Vec::new();
+            for (i, [x, t]) in c.get().iter().enumerate() {
+                let x = l.q(x, ANGLE, &format!("{}[{i}][0]", g("curve")));
+                let t = l.q(t, Expect::TORQUE, &format!("{}[{i}][1]", g("curve")));
+                points.push((x?, t?));
+            }
+            let rising = points
+                .windows(2)
+                .all(|w| w[1].0 > w[0].0 && w[1].1 >= w[0].1);
+            let through_origin = points.iter().any(|p| p.0 == 0.0 && p.1 == 0.0);
+            if points.len() < 2 || !rising || !through_origin {
+                l.err(
+                    c.span(),
+                    format!(
+                        "`{}` needs at least two [twist, torque] points, twist rising, torque not falling, one of them [0, 0]",
+                        g("curve")
+                    ),
+                    None,
+                );
+                return None;
+            }
+            let zero = points.iter().position(|p| p.0 == 0.0).expect("checked");
+            let slope = |a: (f64, f64), b: (f64, f64)| (b.1 - a.1) / (b.0 - a.0);
+            let k0 = if zero + 1 < points.len() {
+                slope(points[zero], points[zero + 1])
+            } else {
+                slope(points[zero - 1], points[zero])
+            };
+            Some((k0, SpringLaw::Curve { points }))
+        }
+        (Some(k), Some(_)) => {
+            l.err(
+                k.0.span(),
+                format!(
+                    "`{}` and `{}` exclude each other",
+                    g("stiffness"),
+                    g("curve")
+                ),
+                None,
+            );
+            None
+        }
+        (None, None) => {
+            l.err(
+                s.name.span(),
+                format!(
+                    "missing `{}` (in N*m/rad) or `{}`",
+                    g("stiffness"),
+                    g("curve")
+                ),
+                None,
+            );
+            None
+        }
+    }
+}
+
 /// Rotational damping [N m s/rad].
 const ROTATIONAL_DAMPING: Expect = Expect {
     dim: Dim::new(2, 1, -1, 0, -1),
@@ -1333,24 +1425,21 @@ fn lower_drives(
             ok &= unique(l, &s.name);
             let from = node_index(l, &s.from, &g("from"));
             let to = node_index(l, &s.to, &g("to"));
-            let k = l.positive(
-                &s.stiffness,
-                Expect::TORSIONAL_STIFFNESS,
-                &g("stiffness"),
-                false,
-            );
+            let law = lower_spring_law(l, s, &g);
             let c = l.opt_positive(&s.damping, ROTATIONAL_DAMPING, &g("damping"), 0.0, true);
             let r = l.opt_positive(&s.ratio, Expect::RATIO, &g("ratio"), 1.0, false);
-            match (from, to, k, c, r) {
-                (Some(from), Some(to), Some(k), Some(c), Some(ratio)) if from != to => springs
-                    .push(Spring {
+            match (from, to, law, c, r) {
+                (Some(from), Some(to), Some((k, law)), Some(c), Some(ratio)) if from != to => {
+                    springs.push(Spring {
                         name: s.name.get().trim().to_string(),
                         from,
                         to,
                         stiffness_nmprad: k,
                         damping_nmsprad: c,
                         ratio,
-                    }),
+                        law,
+                    })
+                }
                 (Some(_), Some(_), Some(_), Some(_), Some(_)) => {
                     l.err(
                         s.to.span(),

@@ -200,11 +200,17 @@ pub struct RawSpring {
     pub name: SStr,
     pub from: SStr,
     pub to: SStr,
-    pub stiffness: Q,
+    /// Torsional stiffness (or `curve`).
+    pub stiffness: Option<Q>,
     /// Default 0.
     pub damping: Option<Q>,
     /// Speed ratio from/to of a gear mesh (default 1).
     pub ratio: Option<Q>,
+    /// Total clearance of a gear mesh: no torque inside ±backlash/2.
+    pub backlash: Option<Q>,
+    /// A piecewise-linear characteristic [[twist, torque], ...] through the origin, instead of
+    /// `stiffness`.
+    pub curve: Option<Sp<Vec<[Q; 2]>>>,
 }
 
 /// A wheel of a drive on the rail.
