@@ -146,7 +146,7 @@ fn backlash_and_curve_springs_conserve_energy() {
     }
     // The backlash opens and closes during the run: some samples in the gap, some out.
     let t_ab = r.series.column("ab_torque_nm").unwrap();
-    assert!(t_ab.iter().any(|&t| t == 0.0) && t_ab.iter().any(|&t| t != 0.0));
+    assert!(t_ab.contains(&0.0) && t_ab.iter().any(|&t| t != 0.0));
 }
 
 /// The dual-number Jacobian against central differences of the full SD1 model.
