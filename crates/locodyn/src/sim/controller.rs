@@ -234,6 +234,8 @@ pub struct SlipControllerSpec {
     pub motor: usize,
     /// State index of the speed it measures, and the radius that turns it into u = ω r.
     pub speed_state: usize,
+    /// State index of the ground speed of the vehicle that carries the drive.
+    pub ground_state: usize,
     pub radius_m: f64,
     /// Reference speed: the ground speed (SD1) or the smallest circumferential wheel speed
     /// (seed 002): state indices and radii of the wheels.
@@ -389,6 +391,7 @@ mod slip_tests {
             sample_period_s: 1e-3,
             motor: 0,
             speed_state: 0,
+            ground_state: 1,
             radius_m: 0.625,
             reference_wheels: Vec::new(),
             demand_nm: 8000.0,

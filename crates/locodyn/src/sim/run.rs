@@ -163,11 +163,15 @@ impl Controllers {
                             .map(|w| system.wheel_speed(w).ok_or_else(|| missing("wheel")))
                             .collect::<Result<_, _>>()?,
                     };
+                    let ground_state = system
+                        .ground_speed_index(&d.speed_node)
+                        .ok_or_else(|| missing("node"))?;
                     slip.push(SlipController::new(SlipControllerSpec {
                         name: d.name.clone(),
                         sample_period_s: d.sample_period_s,
                         motor,
                         speed_state,
+                        ground_state,
                         radius_m: d.radius_m,
                         reference_wheels,
                         demand_nm: d.demand_nm.unwrap_or(base.motor_torque_nm[motor]),
@@ -223,7 +227,7 @@ impl Controllers {
         for (c, k) in self.slip.iter_mut().zip(self.next[ns..].iter_mut()) {
             if let Some(tk) = due(*k, c.spec.sample_period_s) {
                 let reference = if c.spec.reference_wheels.is_empty() {
-                    y[V]
+                    y[c.spec.ground_state]
                 } else {
                     c.spec
                         .reference_wheels

@@ -391,6 +391,14 @@ impl System {
         })
     }
 
+    /// The state index of the speed of the vehicle carrying the drive with node `name`.
+    pub fn ground_speed_index(&self, name: &str) -> Option<usize> {
+        self.networks
+            .iter()
+            .find(|n| n.nodes.iter().any(|node| node.name == name))
+            .map(|n| self.vehicle_speed_index(n.vehicle))
+    }
+
     /// The state index of a drive node's speed by name.
     pub fn node_speed_index(&self, name: &str) -> Option<usize> {
         self.networks.iter().find_map(|n| {
