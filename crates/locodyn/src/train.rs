@@ -212,10 +212,22 @@ impl PointMassTrain {
     /// speed v (traction zero).
     #[inline]
     pub fn vehicle_forces<S: Real>(&self, i: usize, front: S, v: S) -> TrainForces<S> {
+        let (r, c, g) = self.vehicle_terms(i, front, v.abs());
+        let sigma = (v / self.standstill_speed_mps).tanh();
+        TrainForces {
+            traction: S::zero(),
+            resistance: r * sigma,
+            curve_resistance: sigma * c,
+            gravity: g,
+        }
+    }
+
+    /// Vehicle i's resistance magnitude at |v|, its curve resistance magnitude and its gravity
+    /// force, before the direction factor σ(v).
+    #[inline]
+    fn vehicle_terms<S: Real>(&self, i: usize, front: S, speed: S) -> (S, f64, S) {
         let g = self.g;
         let veh = &self.vehicles[i];
-        let speed = v.abs();
-        let sigma = (v / self.standstill_speed_mps).tanh();
         let rear = front - veh.length_m;
         let gravity = (self.track.elevation(front) - self.track.elevation(rear))
             * (veh.mass_kg * g / veh.length_m);
@@ -226,31 +238,28 @@ impl PointMassTrain {
         // The curve resistance depends on x only through the curvature, whose derivative along
         // the track is not carried into the Jacobian (it is tiny against the others).
         let curve = self.curve_resistance.mean(front.re(), veh.length_m) * veh.mass_kg * g;
-        TrainForces {
-            traction: S::zero(),
-            resistance: r * sigma,
-            curve_resistance: sigma * curve,
-            gravity,
-        }
+        (r, curve, gravity)
     }
 
     /// The forces on the rigid train at front position x and speed v, with the given total
     /// tractive force.
     #[inline]
     pub fn forces<S: Real>(&self, x: S, v: S, traction: S) -> TrainForces<S> {
-        let mut total = TrainForces {
-            traction,
-            resistance: S::zero(),
-            curve_resistance: S::zero(),
-            gravity: S::zero(),
-        };
+        let speed = v.abs();
+        let (mut resistance, mut curve, mut gravity) = (S::zero(), 0.0, S::zero());
         for (i, off) in self.offsets_m.iter().enumerate() {
-            let f = self.vehicle_forces(i, x - *off, v);
-            total.resistance += f.resistance;
-            total.curve_resistance += f.curve_resistance;
-            total.gravity += f.gravity;
+            let (r, c, g) = self.vehicle_terms(i, x - *off, speed);
+            resistance += r;
+            curve += c;
+            gravity += g;
         }
-        total
+        let sigma = (v / self.standstill_speed_mps).tanh();
+        TrainForces {
+            traction,
+            resistance: resistance * sigma,
+            curve_resistance: sigma * curve,
+            gravity,
+        }
     }
 
     /// Potential energy m g × mean elevation, summed over the vehicles of the rigid train [J].

@@ -60,7 +60,7 @@ pub fn jacobian(system: &System, y: &[f64], inputs: &Inputs, keep: &[usize]) -> 
 
 /// The states that take part in the dynamics: all but x and the ledger quadratures.
 pub fn dynamic_states(system: &System) -> Vec<usize> {
-    let ledger = system.ledger_index(crate::sim::LedgerTerm::TractionWork);
+    let ledger = system.first_ledger_state();
     (0..ledger).filter(|&i| i != X).collect()
 }
 

@@ -72,7 +72,11 @@ impl EnergyLedger {
             drot += k1 - k0;
             dela += e1 - e0;
         }
-        let e_in = q(LedgerTerm::ElectricalInput);
+        let e_in = if system.has_electrical_models() {
+            q(LedgerTerm::ElectricalInput)
+        } else {
+            w_m
+        };
         let d_m = q(LedgerTerm::MotorLoss);
         let d_v = q(LedgerTerm::ConverterLoss);
         let w_c = q(LedgerTerm::CouplerWork);

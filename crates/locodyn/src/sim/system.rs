@@ -139,6 +139,12 @@ pub struct System {
     traction: Vec<TractionSlot>,
     throttle: Schedule,
     ledger_start: usize,
+    /// The state of each ledger term the system has ([`LedgerTerm::ALL`] order); a term that
+    /// cannot be non-zero (no drives, no electrical models, kept per vehicle by a chain) has
+    /// none, so it costs the implicit solver nothing.
+    ledger_slots: [Option<usize>; LedgerTerm::ALL.len()],
+    /// Whether any motor draws electrical power with losses (else its input is its work).
+    electrical: bool,
     n: usize,
     state_names: Vec<String>,
     nominal: Vec<f64>,
@@ -310,9 +316,36 @@ impl System {
         }
         let ledger_start = state_names.len();
         let energy_scale = 0.5 * train.effective_mass_kg * 10.0f64.powi(2);
-        for term in LedgerTerm::ALL {
-            state_names.push(term.key().to_string());
-            nominal.push(energy_scale);
+        let has_drives = !networks.is_empty();
+        let electrical = !supplies.is_empty()
+            || networks.iter().any(|n: &Network| {
+                n.motors
+                    .iter()
+                    .any(|m| !matches!(m.motor.model, crate::motor::MotorModel::Ideal))
+            });
+        let vertical = networks.iter().any(|n| n.vertical.is_some());
+        let rigid = chain.is_none();
+        let mut ledger_slots = [None; LedgerTerm::ALL.len()];
+        for (k, term) in LedgerTerm::ALL.into_iter().enumerate() {
+            let present = match term {
+                LedgerTerm::TractionWork => true,
+                LedgerTerm::ResistanceDissipation
+                | LedgerTerm::CurveDissipation
+                | LedgerTerm::GravityWork => rigid,
+                LedgerTerm::MotorWork
+                | LedgerTerm::DamperDissipation
+                | LedgerTerm::ContactDissipation => has_drives,
+                LedgerTerm::ElectricalInput | LedgerTerm::MotorLoss | LedgerTerm::ConverterLoss => {
+                    electrical
+                }
+                LedgerTerm::CouplerWork => false,
+                LedgerTerm::TrackInputWork | LedgerTerm::VerticalAbsorbed => vertical,
+            };
+            if present {
+                ledger_slots[k] = Some(state_names.len());
+                state_names.push(term.key().to_string());
+                nominal.push(energy_scale);
+            }
         }
         if let Some(c) = &mut chain {
             c.ledger0 = state_names.len();
@@ -343,6 +376,8 @@ impl System {
             traction,
             throttle: sc.driver.throttle.clone(),
             ledger_start,
+            ledger_slots,
+            electrical,
             state_names,
             nominal,
         }
@@ -441,14 +476,26 @@ impl System {
         &self.nominal
     }
 
-    pub fn ledger_index(&self, term: LedgerTerm) -> usize {
-        self.ledger_start + term as usize
+    /// The first ledger state: every state from it on is a quadrature of the ledger.
+    pub fn first_ledger_state(&self) -> usize {
+        self.ledger_start
+    }
+
+    /// The state of a ledger term, if the system has it.
+    pub fn ledger_index(&self, term: LedgerTerm) -> Option<usize> {
+        self.ledger_slots[term as usize]
+    }
+
+    /// Whether a motor has an electrical model or a supply (otherwise the electrical input is
+    /// the motors' work).
+    pub fn has_electrical_models(&self) -> bool {
+        self.electrical
     }
 
     /// The value of a ledger quadrature at state y, with a chain's per-vehicle and per-coupler
     /// parts summed.
     pub fn ledger_value(&self, term: LedgerTerm, y: &[f64]) -> f64 {
-        let mut v = y[self.ledger_index(term)];
+        let mut v = self.ledger_index(term).map_or(0.0, |i| y[i]);
         if let Some(c) = &self.chain {
             let nv = self.train.vehicles.len();
             let k = match term {
@@ -885,23 +932,29 @@ impl System {
             }
         }
         dy[X] = y[V];
-        let l = self.ledger_start;
         // The wheels' work on the train is internal to the ledger: motor work minus the
-        // drives' dissipation reaches the train through them.
-        dy[l] = unit_work;
-        dy[l + 1] = resistance;
-        dy[l + 2] = curve;
-        dy[l + 3] = -gravity;
-        dy[l + 4] = motor;
-        dy[l + 5] = damping;
-        dy[l + 6] = contact;
-        dy[l + 7] = input;
-        dy[l + 8] = motor_loss;
-        dy[l + 9] = converter_loss;
-        // A chain's coupler work is in its per-coupler quadratures.
-        dy[l + 10] = zero;
-        dy[l + 11] = track_input;
-        dy[l + 12] = vertical;
+        // drives' dissipation reaches the train through them. A chain keeps its resistance,
+        // curve, gravity and coupler terms per vehicle and coupler (above).
+        let values = [
+            unit_work,
+            resistance,
+            curve,
+            -gravity,
+            motor,
+            damping,
+            contact,
+            input,
+            motor_loss,
+            converter_loss,
+            zero,
+            track_input,
+            vertical,
+        ];
+        for (slot, value) in self.ledger_slots.iter().zip(values) {
+            if let Some(i) = slot {
+                dy[*i] = value;
+            }
+        }
     }
 
     /// Kinetic energy of the vehicles with their rotating masses [J].
@@ -955,12 +1008,19 @@ impl System {
         scratch: &mut [f64],
     ) {
         let forces = self.forces(t, y, inputs);
-        self.rhs(t, y, inputs, scratch);
         let x = y[X];
         out[0] = t;
         out[1] = x;
         out[2] = y[V];
-        out[3] = scratch[V];
+        // The lead vehicle's acceleration: of the whole train when it is rigid, from a
+        // derivative evaluation when its vehicles are coupled.
+        out[3] = match &self.chain {
+            None => forces.net() / self.train.effective_mass_kg,
+            Some(_) => {
+                self.rhs(t, y, inputs, scratch);
+                scratch[V]
+            }
+        };
         out[4] = 1000.0 * self.train.track.gradient(x);
         out[5] = self.train.track.curvature(x);
         out[6] = forces.traction;
