@@ -335,6 +335,12 @@ impl Network {
     /// Creep force of wheel k [N] and its slip velocity [m/s].
     #[inline]
     pub fn wheel_force<S: Real>(&self, k: usize, y: &[S], v: S, site: WheelSite) -> (S, S) {
+        self.creep_force(k, y, v, site, self.wheel_load(k, y, v, site))
+    }
+
+    /// Creep force of wheel k [N] and its slip velocity [m/s] at the given wheel load.
+    #[inline]
+    fn creep_force<S: Real>(&self, k: usize, y: &[S], v: S, site: WheelSite, load_n: S) -> (S, S) {
         let w = &self.wheels[k];
         let slip = y[self.omega0 + w.node] * w.radius_m - v;
         let xw = site.x_m - w.offset_m;
@@ -345,7 +351,7 @@ impl Network {
         };
         let factor = site.rail.factor(site.t, xw, role, site.track.curvature(xw));
         let force = match &self.contact {
-            Some(c) => c.longitudinal(self.wheel_load(k, y, v, site), slip, v, factor),
+            Some(c) => c.longitudinal(load_n, slip, v, factor),
             None => S::zero(),
         };
         (force, slip)
@@ -385,23 +391,26 @@ impl Network {
             dy[self.omega0 + s.to] += torque;
             p.damping += dissipation;
         }
-        if let Some(vt) = &self.vertical {
-            for (k, w) in self.wheels.iter().enumerate() {
-                let (eta, rate) = self.profile_under(k, v, site);
-                let i = self.vertical0 + VERTICAL * k;
-                let out = vt.rhs(
-                    &y[i..i + VERTICAL],
-                    eta,
-                    rate,
-                    w.load_n,
-                    &mut dy[i..i + VERTICAL],
-                );
-                p.track_input += out.track_input_w;
-                p.vertical_absorbed += out.absorbed_w;
-            }
-        }
         for (k, w) in self.wheels.iter().enumerate() {
-            let (f, slip) = self.wheel_force(k, y, v, site);
+            // The vertical model, where there is one, gives the wheel load of the contact.
+            let load = match &self.vertical {
+                Some(vt) => {
+                    let (eta, rate) = self.profile_under(k, v, site);
+                    let i = self.vertical0 + VERTICAL * k;
+                    let out = vt.rhs(
+                        &y[i..i + VERTICAL],
+                        eta,
+                        rate,
+                        w.load_n,
+                        &mut dy[i..i + VERTICAL],
+                    );
+                    p.track_input += out.track_input_w;
+                    p.vertical_absorbed += out.absorbed_w;
+                    out.dynamic_load_n + w.load_n
+                }
+                None => S::from(w.load_n),
+            };
+            let (f, slip) = self.creep_force(k, y, v, site, load);
             dy[self.omega0 + w.node] -= f * w.radius_m;
             p.traction_force += f;
             p.contact += f * slip;

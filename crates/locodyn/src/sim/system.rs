@@ -847,8 +847,9 @@ impl System {
         let u = self.throttle(t, inputs);
         let zero = S::zero();
         let nv = self.train.vehicles.len();
-        for i in 0..nv {
-            dy[self.vehicle_speed_index(i)] = zero;
+        dy[V] = zero;
+        if let Some(c) = &self.chain {
+            dy[c.speed0..c.speed0 + nv - 1].fill(zero);
         }
         // The derivative slot of a dynamic DC link's voltage gathers its inverters' load.
         for sp in &self.supplies {
