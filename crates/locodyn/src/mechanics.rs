@@ -1,22 +1,27 @@
 //! One-dimensional mechanical networks of drive trains, in the manner of Modelica's
-//! Mechanics.Rotational: rotational inertias as nodes; spring-dampers (with an optional ratio,
-//! for an elastic gear mesh) between two nodes; wheels, which link a node's rotation to the
-//! train's translation through the wheel-rail contact; motors, which apply a torque to a node.
-//! The user draws any topology; nothing is hard-wired.
+//! Mechanics.Rotational and Translational: rotational inertias as nodes; spring-dampers (with
+//! an optional ratio, for an elastic gear mesh) between two nodes; translational masses
+//! (wheelsets, bogie frames) with longitudinal links (primary suspension K_px, traction rods)
+//! between them and the vehicle's body; wheels, which link a node's rotation to a wheelset's
+//! (or the body's) translation through the wheel-rail contact; motors, which apply a torque to
+//! a node. The user draws any topology; nothing is hard-wired.
 //!
 //! States: the angular speed ω of every node, the twist θ of every spring (twist coordinates
-//! keep the elastic states small and accurate, design notes) and the states of the motors'
-//! models ([`crate::motor`]). With
-//! θ̇ = ω_a/n − ω_b for a spring of ratio n from node a to node b:
+//! keep the elastic states small and accurate, design notes), the speed of every mass, the
+//! deflection δ of every link, and the states of the motors' models ([`crate::motor`]). With
+//! θ̇ = ω_a/n − ω_b for a spring of ratio n from node a to node b, δ̇ = v_a − v_b for a link:
 //!
 //! ```text
 //! M_s   = k θ + c θ̇                       spring torque (on b, and −M_s/n on a)
-//! F_w   = F_contact(Q, ω r − v, v)         wheel: creep force on the train, −r F_w on its node
-//! J dω/dt = Σ torques on the node,  dθ/dt = ω_a/n − ω_b
+//! F_l   = k δ + c δ̇                       link force (on b, and −F_l on a)
+//! F_w   = F_contact(Q, ω r − v_w, v_w)     wheel: creep force on its wheelset (speed v_w),
+//!                                          −r F_w on its node
+//! J dω/dt = Σ torques,  m dv/dt = Σ forces,  dθ/dt = ω_a/n − ω_b,  dδ/dt = v_a − v_b
 //! ```
 //!
-//! Energy: ½ J ω² per node, ½ k θ² per spring; dissipation c θ̇² per spring and F_w (ω r − v)
-//! per wheel; motor work T ω, drawn from the motor's electrical input less its losses.
+//! Energy: ½ J ω² per node, ½ m v² per mass, ½ k θ² per spring and ½ k δ² per link;
+//! dissipation c θ̇² per spring, c δ̇² per link and F_w (ω r − v_w) per wheel; motor work T ω,
+//! drawn from the motor's electrical input less its losses.
 
 use crate::contact::{AxleRole, ContactLaw, RailCondition};
 use crate::motor::{MotorModel, MotorOutput};
@@ -128,6 +133,61 @@ impl Spring {
     }
 }
 
+/// A translational mass of the drive's vehicle moving along the track: a wheelset on its
+/// primary longitudinal suspension, a bogie frame on its traction rod, a drive unit. Its
+/// mass is part of the vehicle's mass (the vehicle body carries the rest).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mass {
+    pub name: String,
+    pub mass_kg: f64,
+}
+
+/// One end of a translational link: a mass of the drive, or the body of its vehicle (the
+/// vehicle's own speed state, which also carries its couplers, resistance and gravity).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum End {
+    Mass(usize),
+    Body,
+}
+
+/// A longitudinal spring-damper between two ends, e.g. the primary longitudinal stiffness K_px
+/// between a wheelset and its bogie, a traction rod between a bogie and the body. State: the
+/// deflection δ = x_from − x_to from the static position; F = k δ + c (v_from − v_to), −F on
+/// `from`, +F on `to`. The force acts at `height_m` above the rail, for the load transfer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Link {
+    pub name: String,
+    pub from: End,
+    pub to: End,
+    pub stiffness_npm: f64,
+    pub damping_nspm: f64,
+    pub height_m: f64,
+}
+
+/// The quasi-static load transfer of a drive's wheels from the longitudinal forces acting above
+/// the rail, as coefficients of a wheel load change per moment (built from the vehicle's
+/// geometry when the scenario is lowered, docs/models/mechanics.md).
+///
+/// The vehicle body rests on its supports s (bogies, or wheelsets without a bogie) at
+/// longitudinal positions x_s; a pitch moment M (forward forces above the reference raise the
+/// front) changes their loads by ΔN_s = M (x_s − x̄) / Σ (x_s − x̄)² (equal support
+/// stiffnesses), with the body's inertia taken from its own force balance:
+/// M_body = Σ F_j (h_j − h_cg) over the links to the body and the couplers. A bogie carries
+/// its share of the body's change equally on its wheelsets plus its own moment
+/// M_b = Σ F_on_b h_l over its links to the body (the wheelset creep forces at the rail, the
+/// inertia of bogie and wheelsets neglected). A wheelset's change is shared by its wheels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadTransfer {
+    /// Height of the body's centre of gravity above the rail [m].
+    pub cg_height_m: f64,
+    /// Height of the vehicle's couplers above the rail [m].
+    pub coupler_height_m: f64,
+    /// ΔN of each wheel per N m of body moment [1/m].
+    pub body_per_moment: Vec<f64>,
+    /// The bogie (a mass index) of each wheel and its ΔN per N m of that bogie's moment.
+    pub bogie_per_moment: Vec<Option<(usize, f64)>>,
+}
+
 /// A wheel on the rail: its node's rotation drives the train through the contact.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Wheel {
@@ -141,6 +201,9 @@ pub struct Wheel {
     pub leading: bool,
     /// The rail it runs on, for the irregularity under it.
     pub side: RailSide,
+    /// The wheelset mass the wheel belongs to; without one, the wheel runs at the speed of
+    /// its vehicle's body and its force acts on it.
+    pub mass: Option<usize>,
 }
 
 /// A motor: torque on a node through a ratio (T_node = ratio × T_motor, ω_motor = ratio ×
@@ -185,8 +248,11 @@ pub struct PlacedMotor {
 pub struct Network {
     pub nodes: Vec<Node>,
     pub springs: Vec<Spring>,
+    pub masses: Vec<Mass>,
+    pub links: Vec<Link>,
     pub wheels: Vec<Wheel>,
     pub motors: Vec<PlacedMotor>,
+    pub transfer: Option<LoadTransfer>,
     /// The contact law of the wheels (the scenario requires one when there are wheels).
     pub contact: Option<ContactLaw>,
     /// The vehicle (consist position from 0) that carries the drive; its wheels' offsets are
@@ -200,6 +266,8 @@ pub struct Network {
     pub omega0: usize,
     /// Index of the first twist; spring k is at theta0 + k.
     pub theta0: usize,
+    /// Index of the first mass speed (mass k at mass0 + k); the link deflections follow.
+    pub mass0: usize,
     /// Global index of this network's first motor in the inputs' torque commands.
     pub motor0: usize,
 }
@@ -234,10 +302,12 @@ pub struct NetworkPowers<S> {
 }
 
 impl Network {
-    /// Nodes, springs, motor states and vertical states.
+    /// Nodes, springs, masses, links, motor states and vertical states.
     pub fn state_count(&self) -> usize {
         self.nodes.len()
             + self.springs.len()
+            + self.masses.len()
+            + self.links.len()
             + self
                 .motors
                 .iter()
@@ -267,17 +337,103 @@ impl Network {
         }
     }
 
-    /// The wheel load of wheel k [N]: static, plus the vertical model's dynamic part.
+    /// Index of the first link deflection; link k is at link0() + k.
     #[inline]
-    pub fn wheel_load<S: Real>(&self, k: usize, y: &[S], v: S, site: WheelSite) -> S {
+    pub fn link0(&self) -> usize {
+        self.mass0 + self.masses.len()
+    }
+
+    /// The speed of a link's end [m/s]: a mass's, or the body's `v`.
+    #[inline]
+    fn end_speed<S: Real>(&self, end: End, y: &[S], v: S) -> S {
+        match end {
+            End::Mass(m) => y[self.mass0 + m],
+            End::Body => v,
+        }
+    }
+
+    /// Force of link k [N] (on `to`; its negative on `from`), its deflection rate [m/s] and
+    /// damper dissipation [W], with the body at speed v.
+    #[inline]
+    pub fn link_force<S: Real>(&self, k: usize, y: &[S], v: S) -> (S, S, S) {
+        let l = &self.links[k];
+        let rate = self.end_speed(l.from, y, v) - self.end_speed(l.to, y, v);
+        let damping = rate * l.damping_nspm;
+        (
+            y[self.link0() + k] * l.stiffness_npm + damping,
+            rate,
+            damping * rate,
+        )
+    }
+
+    /// The pitch moment this drive's links put on its vehicle's body about the body's centre
+    /// of gravity, Σ F_on_body (h − h_cg) [N m]; zero without load transfer.
+    #[inline]
+    pub fn body_moment<S: Real>(&self, y: &[S], v: S) -> S {
+        let mut m = S::zero();
+        if let Some(tr) = &self.transfer {
+            for (k, l) in self.links.iter().enumerate() {
+                let sign = match (l.from, l.to) {
+                    (_, End::Body) => 1.0,
+                    (End::Body, _) => -1.0,
+                    _ => continue,
+                };
+                m += self.link_force(k, y, v).0 * (sign * (l.height_m - tr.cg_height_m));
+            }
+        }
+        m
+    }
+
+    /// The load transfer ΔN of wheel k [N] at body moment `body_moment` [N m]
+    /// ([`LoadTransfer`]).
+    #[inline]
+    fn transferred_load<S: Real>(&self, k: usize, y: &[S], v: S, body_moment: S) -> S {
+        let Some(tr) = &self.transfer else {
+            return S::zero();
+        };
+        let mut dn = body_moment * tr.body_per_moment[k];
+        if let Some((bogie, per_moment)) = tr.bogie_per_moment[k] {
+            for (j, l) in self.links.iter().enumerate() {
+                let sign = match (l.from, l.to) {
+                    (End::Mass(m), End::Body) if m == bogie => -1.0,
+                    (End::Body, End::Mass(m)) if m == bogie => 1.0,
+                    _ => continue,
+                };
+                dn += self.link_force(j, y, v).0 * (sign * l.height_m * per_moment);
+            }
+        }
+        dn
+    }
+
+    /// The speed over ground of wheel k's axle [m/s]: its wheelset mass's, or the body's v.
+    #[inline]
+    pub fn axle_speed<S: Real>(&self, k: usize, y: &[S], v: S) -> S {
+        match self.wheels[k].mass {
+            Some(m) => y[self.mass0 + m],
+            None => v,
+        }
+    }
+
+    /// The wheel load of wheel k [N]: static, plus the load transfer at body moment
+    /// `body_moment` [N m], plus the vertical model's dynamic part.
+    #[inline]
+    pub fn wheel_load<S: Real>(
+        &self,
+        k: usize,
+        y: &[S],
+        v: S,
+        site: WheelSite,
+        body_moment: S,
+    ) -> S {
         let w = &self.wheels[k];
+        let quasi_static = self.transferred_load(k, y, v, body_moment) + w.load_n;
         match &self.vertical {
             Some(vt) => {
                 let (eta, rate) = self.profile_under(k, v, site);
                 let x = &y[self.vertical0 + VERTICAL * k..self.vertical0 + VERTICAL * (k + 1)];
-                vt.dynamic_load(x, eta, rate, w.load_n).0 + w.load_n
+                vt.dynamic_load(x, eta, rate, quasi_static).0 + quasi_static
             }
-            None => S::from(w.load_n),
+            None => quasi_static,
         }
     }
 
@@ -332,17 +488,26 @@ impl Network {
         (elastic + damping, rate, damping * rate)
     }
 
-    /// Creep force of wheel k [N] and its slip velocity [m/s].
+    /// Creep force of wheel k [N] and its slip velocity [m/s], the body at speed v and under
+    /// moment `body_moment`.
     #[inline]
-    pub fn wheel_force<S: Real>(&self, k: usize, y: &[S], v: S, site: WheelSite) -> (S, S) {
-        self.creep_force(k, y, v, site, self.wheel_load(k, y, v, site))
+    pub fn wheel_force<S: Real>(
+        &self,
+        k: usize,
+        y: &[S],
+        v: S,
+        site: WheelSite,
+        body_moment: S,
+    ) -> (S, S) {
+        self.creep_force(k, y, v, site, self.wheel_load(k, y, v, site, body_moment))
     }
 
     /// Creep force of wheel k [N] and its slip velocity [m/s] at the given wheel load.
     #[inline]
     fn creep_force<S: Real>(&self, k: usize, y: &[S], v: S, site: WheelSite, load_n: S) -> (S, S) {
         let w = &self.wheels[k];
-        let slip = y[self.omega0 + w.node] * w.radius_m - v;
+        let axle = self.axle_speed(k, y, v);
+        let slip = y[self.omega0 + w.node] * w.radius_m - axle;
         let xw = site.x_m - w.offset_m;
         let role = if w.leading {
             AxleRole::Leading
@@ -351,26 +516,31 @@ impl Network {
         };
         let factor = site.rail.factor(site.t, xw, role, site.track.curvature(xw));
         let force = match &self.contact {
-            Some(c) => c.longitudinal(load_n, slip, v, factor),
+            Some(c) => c.longitudinal(load_n, slip, axle, factor),
             None => S::zero(),
         };
         (force, slip)
     }
 
-    /// Writes the network's derivatives into dy and returns the force on the train and the
-    /// powers. Allocates nothing: the node accumulators are the node slots of dy.
+    /// Writes the network's derivatives into dy and returns the force on the vehicle's body
+    /// (moving at v, under pitch moment `body_moment`) and the powers. Allocates nothing: the
+    /// node and mass accumulators are their slots of dy.
     #[inline]
     pub fn rhs<S: Real>(
         &self,
         y: &[S],
         v: S,
         site: WheelSite,
+        body_moment: S,
         motor_torques_nm: &[f64],
         dy: &mut [S],
     ) -> NetworkPowers<S> {
         let t = site.t;
         let n = self.nodes.len();
         for d in &mut dy[self.omega0..self.omega0 + n] {
+            *d = S::zero();
+        }
+        for d in &mut dy[self.mass0..self.mass0 + self.masses.len()] {
             *d = S::zero();
         }
         let mut p = NetworkPowers {
@@ -391,7 +561,22 @@ impl Network {
             dy[self.omega0 + s.to] += torque;
             p.damping += dissipation;
         }
+        let link0 = self.link0();
+        for (k, l) in self.links.iter().enumerate() {
+            let (force, rate, dissipation) = self.link_force(k, y, v);
+            dy[link0 + k] = rate;
+            match l.from {
+                End::Mass(m) => dy[self.mass0 + m] -= force,
+                End::Body => p.traction_force -= force,
+            }
+            match l.to {
+                End::Mass(m) => dy[self.mass0 + m] += force,
+                End::Body => p.traction_force += force,
+            }
+            p.damping += dissipation;
+        }
         for (k, w) in self.wheels.iter().enumerate() {
+            let quasi_static = self.transferred_load(k, y, v, body_moment) + w.load_n;
             // The vertical model, where there is one, gives the wheel load of the contact.
             let load = match &self.vertical {
                 Some(vt) => {
@@ -401,18 +586,21 @@ impl Network {
                         &y[i..i + VERTICAL],
                         eta,
                         rate,
-                        w.load_n,
+                        quasi_static,
                         &mut dy[i..i + VERTICAL],
                     );
                     p.track_input += out.track_input_w;
                     p.vertical_absorbed += out.absorbed_w;
-                    out.dynamic_load_n + w.load_n
+                    out.dynamic_load_n + quasi_static
                 }
-                None => S::from(w.load_n),
+                None => quasi_static,
             };
             let (f, slip) = self.creep_force(k, y, v, site, load);
             dy[self.omega0 + w.node] -= f * w.radius_m;
-            p.traction_force += f;
+            match w.mass {
+                Some(m) => dy[self.mass0 + m] += f,
+                None => p.traction_force += f,
+            }
             p.contact += f * slip;
         }
         for (j, pm) in self.motors.iter().enumerate() {
@@ -433,7 +621,16 @@ impl Network {
         for (k, node) in self.nodes.iter().enumerate() {
             dy[self.omega0 + k] = dy[self.omega0 + k] / node.inertia_kgm2;
         }
+        for (k, m) in self.masses.iter().enumerate() {
+            dy[self.mass0 + k] = dy[self.mass0 + k] / m.mass_kg;
+        }
         p
+    }
+
+    /// The total of the drive's translational masses [kg], carried apart from its vehicle's
+    /// body.
+    pub fn moved_mass_kg(&self) -> f64 {
+        self.masses.iter().map(|m| m.mass_kg).sum()
     }
 
     /// Magnetic energy of the motors [J].
@@ -447,20 +644,34 @@ impl Network {
             .sum()
     }
 
-    /// Kinetic energy of the nodes and elastic energy of the springs [J].
+    /// Kinetic energy of the nodes and masses, elastic energy of the springs, links and
+    /// vertical models [J].
     pub fn energies(&self, y: &[f64]) -> (f64, f64) {
         let kin = self
             .nodes
             .iter()
             .enumerate()
             .map(|(k, n)| 0.5 * n.inertia_kgm2 * y[self.omega0 + k].powi(2))
-            .sum();
+            .sum::<f64>()
+            + self
+                .masses
+                .iter()
+                .enumerate()
+                .map(|(k, m)| 0.5 * m.mass_kg * y[self.mass0 + k].powi(2))
+                .sum::<f64>();
+        let link0 = self.link0();
         let ela: f64 = self
             .springs
             .iter()
             .enumerate()
             .map(|(k, s)| s.elastic_energy(y[self.theta0 + k]))
-            .sum();
+            .sum::<f64>()
+            + self
+                .links
+                .iter()
+                .enumerate()
+                .map(|(k, l)| 0.5 * l.stiffness_npm * y[link0 + k].powi(2))
+                .sum::<f64>();
         let vert: f64 = match &self.vertical {
             Some(vt) => (0..self.wheels.len())
                 .map(|k| {

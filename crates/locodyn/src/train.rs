@@ -108,6 +108,15 @@ pub struct Vehicle {
     pub resistance: Resistance,
     pub starting_resistance: Option<StartingResistance>,
     pub traction: Option<TractionCharacteristic>,
+    /// Heights for the load transfer of its drives' wheels, if wanted.
+    pub heights: Option<BodyHeights>,
+}
+
+/// Heights above the rail of a vehicle's body centre of gravity and of its couplers [m].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyHeights {
+    pub cg_m: f64,
+    pub couplers_m: f64,
 }
 
 /// The forces on the train at one instant, for the right-hand side and the recorder.

@@ -60,17 +60,11 @@ impl VerticalTrack {
 
     /// ΔN and δ̇ at states x = (u_w, u̇_w, u_r, u̇_r, u_s, u̇_s) with profile η and rate η̇.
     #[inline]
-    pub fn dynamic_load<S: Real>(
-        &self,
-        x: &[S],
-        eta: S,
-        eta_rate: S,
-        static_load_n: f64,
-    ) -> (S, S) {
+    pub fn dynamic_load<S: Real>(&self, x: &[S], eta: S, eta_rate: S, static_load_n: S) -> (S, S) {
         let delta = x[2] + eta - x[0];
         let delta_rate = x[3] + eta_rate - x[1];
         let dn = delta * self.contact_stiffness_npm + delta_rate * self.contact_damping_nspm;
-        (max(dn, S::from(-static_load_n)), delta_rate)
+        (max(dn, -static_load_n), delta_rate)
     }
 
     /// The derivatives of x and the powers.
@@ -80,7 +74,7 @@ impl VerticalTrack {
         x: &[S],
         eta: S,
         eta_rate: S,
-        static_load_n: f64,
+        static_load_n: S,
         dx: &mut [S],
     ) -> VerticalOutput<S> {
         let (dn, delta_rate) = self.dynamic_load(x, eta, eta_rate, static_load_n);

@@ -2,6 +2,7 @@
 //! location, expected unit and, where it helps, a suggestion.
 
 mod couplers;
+mod frames;
 mod motors;
 
 use std::collections::BTreeMap;
@@ -541,6 +542,27 @@ fn lower_vehicle(
         }
         None => Some(None),
     };
+    let heights = match &v.load_transfer {
+        None => Some(None),
+        Some(h) => {
+            let cg = l.positive(
+                &h.centre_of_gravity,
+                Expect::LENGTH,
+                &f("load_transfer.centre_of_gravity"),
+                true,
+            );
+            let couplers = match (&h.couplers, cg) {
+                (Some(q), _) => l.positive(q, Expect::LENGTH, &f("load_transfer.couplers"), true),
+                (None, cg) => cg,
+            };
+            match (cg, couplers) {
+                (Some(cg_m), Some(couplers_m)) => {
+                    Some(Some(crate::train::BodyHeights { cg_m, couplers_m }))
+                }
+                _ => None,
+            }
+        }
+    };
     Some(Vehicle {
         kind: name.to_string(),
         mass_kg: mass?,
@@ -549,6 +571,7 @@ fn lower_vehicle(
         resistance: resistance?,
         starting_resistance: starting?,
         traction: traction?,
+        heights: heights?,
     })
 }
 
@@ -1451,11 +1474,16 @@ fn lower_drives(
                 _ => ok = false,
             }
         }
+        let frames = frames::lower_frames(l, dname, d, &mut unique);
         let mut wheels = Vec::new();
         for (i, w) in d.wheels.iter().enumerate() {
             let g = |k: &str| f(&format!("wheels[{i}].{k}"));
             ok &= unique(l, &w.name);
             let node = node_index(l, &w.node, &g("node"));
+            let mass = match &w.mass {
+                None => Some(None),
+                Some(s) => frames::mass_index(l, dname, d, s, &g("mass")).map(Some),
+            };
             let r = l.positive(&w.radius, Expect::LENGTH, &g("radius"), false);
             let q = l.positive(&w.load, Expect::FORCE, &g("load"), false);
             let off = l.opt_positive(&w.offset, Expect::LENGTH, &g("offset"), 0.0, true);
@@ -1471,17 +1499,24 @@ fn lower_drives(
                 ),
                 None => Some(crate::vertical::RailSide::Centre),
             };
-            match (node, r, q, off, side) {
-                (Some(node), Some(radius_m), Some(load_n), Some(offset_m), Some(side)) => wheels
-                    .push(Wheel {
-                        side,
-                        name: w.name.get().trim().to_string(),
-                        node,
-                        radius_m,
-                        load_n,
-                        offset_m,
-                        leading: w.leading.unwrap_or(false),
-                    }),
+            match (node, r, q, off, side, mass) {
+                (
+                    Some(node),
+                    Some(radius_m),
+                    Some(load_n),
+                    Some(offset_m),
+                    Some(side),
+                    Some(mass),
+                ) => wheels.push(Wheel {
+                    mass,
+                    side,
+                    name: w.name.get().trim().to_string(),
+                    node,
+                    radius_m,
+                    load_n,
+                    offset_m,
+                    leading: w.leading.unwrap_or(false),
+                }),
                 _ => ok = false,
             }
         }
@@ -1663,7 +1698,7 @@ fn lower_drives(
                 }
             }
         };
-        let Some(vertical) = vertical else {
+        let (Some(vertical), Some(frames)) = (vertical, frames) else {
             ok = false;
             continue;
         };
@@ -1673,8 +1708,12 @@ fn lower_drives(
             name: dname.clone(),
             nodes,
             springs,
+            masses: frames.masses,
+            links: frames.links,
+            bogies: frames.bogies,
             wheels,
             motors,
+            transfer: None,
         });
     }
     ok.then_some(out)
@@ -2457,13 +2496,18 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
     let supplies = motors::lower_supplies(l, &raw.supplies);
     let motor_types =
         motors::lower_motor_types(l, &raw.motor_types, supplies.as_deref().unwrap_or(&[]));
-    let drives = lower_drives(
+    let mut drives = lower_drives(
         l,
         &raw.drives,
         raw.contact.is_some(),
         motor_types.as_ref(),
         train.as_ref().map_or(usize::MAX, |t| t.vehicles.len()),
     );
+    if let (Some(d), Some(t)) = (&mut drives, &train) {
+        if !frames::build_load_transfer(l, &raw.drives, d, &t.vehicles, !t.couplers.is_empty()) {
+            drives = None;
+        }
+    }
     let curve = match (&train, &track) {
         (Some(t), Some(tr)) => lower_curve_section(l, &raw.curve, &vehicles, t, tr),
         _ => None,

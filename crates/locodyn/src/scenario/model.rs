@@ -235,9 +235,15 @@ pub struct DriveSpec {
     pub vehicle: usize,
     pub nodes: Vec<crate::mechanics::Node>,
     pub springs: Vec<crate::mechanics::Spring>,
+    pub masses: Vec<crate::mechanics::Mass>,
+    pub links: Vec<crate::mechanics::Link>,
+    /// Each mass's bogie (the mass it stands under), for the load transfer.
+    pub bogies: Vec<Option<usize>>,
     pub wheels: Vec<crate::mechanics::Wheel>,
     pub motors: Vec<crate::mechanics::Motor>,
     pub vertical: Option<crate::vertical::VerticalTrack>,
+    /// The load transfer of the wheels, if the vehicle gives its heights.
+    pub transfer: Option<crate::mechanics::LoadTransfer>,
 }
 
 /// A named supply.

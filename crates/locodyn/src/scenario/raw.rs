@@ -228,6 +228,32 @@ pub struct RawWheel {
     pub leading: Option<bool>,
     /// "left", "right" or "centre" (default): the rail whose irregularity it feels.
     pub side: Option<SStr>,
+    /// The drive's wheelset mass the wheel belongs to (default: the vehicle's body).
+    pub mass: Option<SStr>,
+}
+
+/// A translational mass of a drive (a wheelset, a bogie frame), part of its vehicle's mass.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawMass {
+    pub name: SStr,
+    pub mass: Q,
+    /// The mass this one stands under for the load transfer (a wheelset's bogie).
+    pub bogie: Option<SStr>,
+}
+
+/// A longitudinal spring-damper between two masses or a mass and "body" (the vehicle's body).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawLink {
+    pub name: SStr,
+    pub from: SStr,
+    pub to: SStr,
+    pub stiffness: Q,
+    /// Default 0.
+    pub damping: Option<Q>,
+    /// Height above the rail where it acts, for the load transfer (default 0).
+    pub height: Option<Q>,
 }
 
 /// A motor of a drive: torque on a node through a ratio.
@@ -322,6 +348,10 @@ pub struct RawDrive {
     pub nodes: Vec<RawNode>,
     #[serde(default)]
     pub springs: Vec<RawSpring>,
+    #[serde(default)]
+    pub masses: Vec<RawMass>,
+    #[serde(default)]
+    pub links: Vec<RawLink>,
     #[serde(default)]
     pub wheels: Vec<RawWheel>,
     #[serde(default)]
@@ -450,6 +480,18 @@ pub struct RawVehicle {
     pub resistance: Option<RawResistance>,
     pub starting_resistance: Option<RawStartingResistance>,
     pub traction: Option<RawTraction>,
+    /// Heights of the body's centre of gravity and of the couplers above the rail: the wheel
+    /// loads of this vehicle's drives then follow the load transfer of the longitudinal forces.
+    pub load_transfer: Option<RawLoadTransfer>,
+}
+
+/// Heights for the load transfer of a vehicle.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawLoadTransfer {
+    pub centre_of_gravity: Q,
+    /// Default: the centre of gravity's (couplers then transfer no load).
+    pub couplers: Option<Q>,
 }
 
 /// The train: a consist of vehicle types, front first.

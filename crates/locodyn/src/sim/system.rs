@@ -145,6 +145,13 @@ pub struct System {
     ledger_slots: [Option<usize>; LedgerTerm::ALL.len()],
     /// Whether any motor draws electrical power with losses (else its input is its work).
     electrical: bool,
+    /// The inertia of each vehicle's speed state [kg]: its mass and rotating mass less the
+    /// drives' translational masses, which move on their own states.
+    vehicle_inertia_kg: Vec<f64>,
+    /// The inertia of a rigid train's speed state [kg].
+    rigid_inertia_kg: f64,
+    /// Each axle's drive and wheels, for the axle signals.
+    axles: Vec<(usize, Vec<usize>)>,
     n: usize,
     state_names: Vec<String>,
     nominal: Vec<f64>,
@@ -224,6 +231,8 @@ impl System {
             .map(|d| {
                 d.nodes.len()
                     + d.springs.len()
+                    + d.masses.len()
+                    + d.links.len()
                     + d.motors
                         .iter()
                         .map(|m| m.model.state_count())
@@ -257,6 +266,15 @@ impl System {
             for sp in &d.springs {
                 state_names.push(format!("{}_twist_rad", sp.name));
                 nominal.push(1e-3);
+            }
+            let mass0 = state_names.len();
+            for m in &d.masses {
+                state_names.push(format!("{}_speed_mps", m.name));
+                nominal.push(1.0);
+            }
+            for k in &d.links {
+                state_names.push(format!("{}_deflection_m", k.name));
+                nominal.push(1e-4);
             }
             let mut motors = Vec::new();
             for m in &d.motors {
@@ -298,6 +316,10 @@ impl System {
                 vertical0,
                 nodes: d.nodes.clone(),
                 springs: d.springs.clone(),
+                masses: d.masses.clone(),
+                links: d.links.clone(),
+                transfer: d.transfer.clone(),
+                mass0,
                 wheels: d.wheels.clone(),
                 motors,
                 contact: sc.contact.clone(),
@@ -366,8 +388,21 @@ impl System {
                 nominal.push(share);
             }
         }
+        let mut vehicle_inertia_kg: Vec<f64> = train
+            .vehicles
+            .iter()
+            .map(|v| v.mass_kg + v.rotating_mass_kg)
+            .collect();
+        for net in &networks {
+            vehicle_inertia_kg[net.vehicle] -= net.moved_mass_kg();
+        }
+        let rigid_inertia_kg =
+            train.effective_mass_kg - networks.iter().map(|n| n.moved_mass_kg()).sum::<f64>();
         System {
             n: state_names.len(),
+            axles: Self::axle_groups(&networks),
+            vehicle_inertia_kg,
+            rigid_inertia_kg,
             train,
             networks,
             supplies,
@@ -449,15 +484,14 @@ impl System {
     pub fn energy_weight(&self, i: usize) -> f64 {
         if i == V {
             return match &self.chain {
-                None => self.train.effective_mass_kg,
-                Some(_) => self.train.vehicles[0].mass_kg + self.train.vehicles[0].rotating_mass_kg,
+                None => self.rigid_inertia_kg,
+                Some(_) => self.vehicle_inertia_kg[0],
             };
         }
         if let Some(c) = &self.chain {
             let nv = self.train.vehicles.len();
             if (c.speed0..c.speed0 + nv - 1).contains(&i) {
-                let veh = &self.train.vehicles[i - c.speed0 + 1];
-                return veh.mass_kg + veh.rotating_mass_kg;
+                return self.vehicle_inertia_kg[i - c.speed0 + 1];
             }
         }
         for net in &self.networks {
@@ -466,6 +500,13 @@ impl System {
             }
             if (net.theta0..net.theta0 + net.springs.len()).contains(&i) {
                 return net.springs[i - net.theta0].stiffness_nmprad;
+            }
+            if (net.mass0..net.mass0 + net.masses.len()).contains(&i) {
+                return net.masses[i - net.mass0].mass_kg;
+            }
+            let link0 = net.link0();
+            if (link0..link0 + net.links.len()).contains(&i) {
+                return net.links[i - link0].stiffness_npm;
             }
         }
         1.0 / self.nominal[i].powi(2)
@@ -582,6 +623,7 @@ impl System {
                     y[net.omega0 + k] = v_mps / w.radius_m;
                 }
             }
+            y[net.mass0..net.mass0 + net.masses.len()].fill(v_mps);
             for pm in &net.motors {
                 let m = &pm.motor;
                 let omega_m = y[net.omega0 + m.node] * m.ratio;
@@ -627,10 +669,12 @@ impl System {
         for net in &self.networks {
             v.extend(net.nodes.iter().map(|n| format!("{}_omega_radps", n.name)));
             v.extend(net.springs.iter().map(|s| format!("{}_torque_nm", s.name)));
+            v.extend(net.masses.iter().map(|m| format!("{}_speed_mps", m.name)));
+            v.extend(net.links.iter().map(|l| format!("{}_force_n", l.name)));
             for w in &net.wheels {
                 v.push(format!("{}_force_n", w.name));
                 v.push(format!("{}_slip_velocity_mps", w.name));
-                if net.vertical.is_some() {
+                if net.vertical.is_some() || net.transfer.is_some() {
                     v.push(format!("{}_load_n", w.name));
                 }
             }
@@ -653,7 +697,7 @@ impl System {
             v.push(format!("{}_dc_voltage_v", sp.name));
             v.push(format!("{}_power_w", sp.name));
         }
-        for i in 1..=self.axle_count() {
+        for i in 1..=self.axles.len() {
             for q in AXLE_SIGNALS {
                 v.push(format!("axle{i}_{q}"));
             }
@@ -675,12 +719,27 @@ impl System {
         matches!(pm.motor.model, crate::motor::MotorModel::Induction(_))
     }
 
-    /// Drives with wheels are the axles (wheelsets), numbered from 1 in the drives' order.
-    fn axle_count(&self) -> usize {
-        self.networks
-            .iter()
-            .filter(|n| !n.wheels.is_empty())
-            .count()
+    /// The axles (wheelsets) of the drives, numbered from 1 in the drives' order: in a drive
+    /// with wheelset masses each mass with wheels is one, in the mass order (wheels on the body
+    /// make one more); in a drive without masses its wheels are one axle.
+    fn axle_groups(networks: &[Network]) -> Vec<(usize, Vec<usize>)> {
+        let mut out = Vec::new();
+        for (n, net) in networks.iter().enumerate() {
+            let on = |m: Option<usize>| -> Vec<usize> {
+                (0..net.wheels.len())
+                    .filter(|&k| net.wheels[k].mass == m)
+                    .collect()
+            };
+            for group in (0..net.masses.len())
+                .map(|m| on(Some(m)))
+                .chain(std::iter::once(on(None)))
+            {
+                if !group.is_empty() {
+                    out.push((n, group));
+                }
+            }
+        }
+        out
     }
 
     /// The number of signals [`System::signals`] writes.
@@ -691,7 +750,10 @@ impl System {
             .map(|n| {
                 n.nodes.len()
                     + n.springs.len()
-                    + (2 + usize::from(n.vertical.is_some())) * n.wheels.len()
+                    + n.masses.len()
+                    + n.links.len()
+                    + (2 + usize::from(n.vertical.is_some() || n.transfer.is_some()))
+                        * n.wheels.len()
                     + n.motors
                         .iter()
                         .map(|m| 5 + 3 * usize::from(Self::is_electrical(m)))
@@ -702,7 +764,7 @@ impl System {
             + usize::from(self.has_adhesion_limits())
             + net
             + 2 * self.supplies.len()
-            + AXLE_SIGNALS.len() * self.axle_count()
+            + AXLE_SIGNALS.len() * self.axles.len()
             + self
                 .chain
                 .as_ref()
@@ -816,8 +878,9 @@ impl System {
         for net in &self.networks {
             let v = y[self.vehicle_speed_index(net.vehicle)];
             let site = self.site(t, self.vehicle_front(y, net.vehicle));
+            let moment = self.body_moment(net, y);
             for k in 0..net.wheels.len() {
-                total.traction += net.wheel_force(k, y, v, site).0;
+                total.traction += net.wheel_force(k, y, v, site, moment).0;
             }
         }
         for i in 0..self.train.vehicles.len() {
@@ -831,6 +894,32 @@ impl System {
             total.gravity += f.gravity;
         }
         total
+    }
+
+    /// The pitch moment on the body of the vehicle carrying `net` about its centre of gravity
+    /// [N m], from the links of all drives on it and its couplers ([`crate::mechanics::LoadTransfer`]);
+    /// zero without load transfer.
+    #[inline]
+    pub fn body_moment<S: Real>(&self, net: &Network, y: &[S]) -> S {
+        let Some(tr) = &net.transfer else {
+            return S::zero();
+        };
+        let i = net.vehicle;
+        let v = y[self.vehicle_speed_index(i)];
+        let mut m = S::zero();
+        for other in self.networks.iter().filter(|n| n.vehicle == i) {
+            m += other.body_moment(y, v);
+        }
+        if let Some(c) = &self.chain {
+            let arm = tr.coupler_height_m - tr.cg_height_m;
+            if i > 0 {
+                m += self.coupler_force(c, i - 1, y).0 * arm;
+            }
+            if i + 1 < self.train.vehicles.len() {
+                m -= self.coupler_force(c, i, y).0 * arm;
+            }
+        }
+        m
     }
 
     /// The force of coupler j [N] (draft positive) and its stroke rate [m/s].
@@ -870,7 +959,8 @@ impl System {
         for net in &self.networks {
             let iv = self.vehicle_speed_index(net.vehicle);
             let site = self.site(t, self.vehicle_front(y, net.vehicle).re());
-            let p = net.rhs(y, y[iv], site, &inputs.motor_torque_nm, dy);
+            let moment = self.body_moment(net, y);
+            let p = net.rhs(y, y[iv], site, moment, &inputs.motor_torque_nm, dy);
             dy[iv] += p.traction_force;
             motor += p.motor;
             damping += p.damping;
@@ -907,8 +997,8 @@ impl System {
         match &self.chain {
             None => {
                 let f = self.train.forces(y[X], y[V], zero);
-                dy[V] = (dy[V] - f.resistance - f.curve_resistance - f.gravity)
-                    / self.train.effective_mass_kg;
+                dy[V] =
+                    (dy[V] - f.resistance - f.curve_resistance - f.gravity) / self.rigid_inertia_kg;
                 resistance = f.resistance * y[V];
                 curve = f.curve_resistance * y[V];
                 gravity = f.gravity * y[V];
@@ -921,7 +1011,7 @@ impl System {
                     let f = self.train.vehicle_forces(i, front, v);
                     let veh = &self.train.vehicles[i];
                     dy[iv] = (dy[iv] - f.resistance - f.curve_resistance - f.gravity)
-                        / (veh.mass_kg + veh.rotating_mass_kg);
+                        / self.vehicle_inertia_kg[i];
                     dy[c.ledger0 + 3 * i] = f.resistance * v;
                     dy[c.ledger0 + 3 * i + 1] = f.curve_resistance * v;
                     dy[c.ledger0 + 3 * i + 2] = -(f.gravity * v);
@@ -958,18 +1048,16 @@ impl System {
         }
     }
 
-    /// Kinetic energy of the vehicles with their rotating masses [J].
+    /// Kinetic energy of the vehicles' bodies with their rotating masses [J] (the drives'
+    /// nodes and masses count in their networks' energies).
     pub fn kinetic_energy(&self, y: &[f64]) -> f64 {
         match &self.chain {
-            None => self.train.kinetic_energy(y[V]),
+            None => 0.5 * self.rigid_inertia_kg * y[V] * y[V],
             Some(_) => self
-                .train
-                .vehicles
+                .vehicle_inertia_kg
                 .iter()
                 .enumerate()
-                .map(|(i, v)| {
-                    0.5 * (v.mass_kg + v.rotating_mass_kg) * y[self.vehicle_speed_index(i)].powi(2)
-                })
+                .map(|(i, m)| 0.5 * m * y[self.vehicle_speed_index(i)].powi(2))
                 .sum(),
         }
     }
@@ -1015,9 +1103,10 @@ impl System {
         out[2] = y[V];
         // The lead vehicle's acceleration: of the whole train when it is rigid, from a
         // derivative evaluation when its vehicles are coupled.
+        let moving = self.networks.iter().any(|n| !n.masses.is_empty());
         out[3] = match &self.chain {
-            None => forces.net() / self.train.effective_mass_kg,
-            Some(_) => {
+            None if !moving => forces.net() / self.train.effective_mass_kg,
+            _ => {
                 self.rhs(t, y, inputs, scratch);
                 scratch[V]
             }
@@ -1043,15 +1132,24 @@ impl System {
                 out[k] = net.spring_torque(i, y).0;
                 k += 1;
             }
+            for i in 0..net.masses.len() {
+                out[k] = y[net.mass0 + i];
+                k += 1;
+            }
+            let v = y[self.vehicle_speed_index(net.vehicle)];
+            for i in 0..net.links.len() {
+                out[k] = net.link_force(i, y, v).0;
+                k += 1;
+            }
+            let site = self.site(t, self.vehicle_front(y, net.vehicle));
+            let moment = self.body_moment(net, y);
             for i in 0..net.wheels.len() {
-                let v = y[self.vehicle_speed_index(net.vehicle)];
-                let site = self.site(t, self.vehicle_front(y, net.vehicle));
-                let (f, slip) = net.wheel_force(i, y, v, site);
+                let (f, slip) = net.wheel_force(i, y, v, site, moment);
                 out[k] = f;
                 out[k + 1] = slip;
                 k += 2;
-                if net.vertical.is_some() {
-                    out[k] = net.wheel_load(i, y, v, site);
+                if net.vertical.is_some() || net.transfer.is_some() {
+                    out[k] = net.wheel_load(i, y, v, site, moment);
                     k += 1;
                 }
             }
@@ -1088,18 +1186,20 @@ impl System {
             out[k + 1] = sp.supply.evaluate(x, load, &mut dx[..n]).line_w;
             k += 2;
         }
-        for net in self.networks.iter().filter(|n| !n.wheels.is_empty()) {
+        for (n, group) in &self.axles {
+            let net = &self.networks[*n];
             let (mut f, mut slip, mut load) = (0.0, 0.0, 0.0);
-            for i in 0..net.wheels.len() {
-                let v = y[self.vehicle_speed_index(net.vehicle)];
-                let site = self.site(t, self.vehicle_front(y, net.vehicle));
-                let (fi, si) = net.wheel_force(i, y, v, site);
+            let v = y[self.vehicle_speed_index(net.vehicle)];
+            let site = self.site(t, self.vehicle_front(y, net.vehicle));
+            let moment = self.body_moment(net, y);
+            for &i in group {
+                let (fi, si) = net.wheel_force(i, y, v, site, moment);
                 f += fi;
                 slip += si;
-                load += net.wheel_load(i, y, v, site);
+                load += net.wheel_load(i, y, v, site, moment);
             }
-            slip /= net.wheels.len() as f64;
-            let v = y[self.vehicle_speed_index(net.vehicle)];
+            slip /= group.len() as f64;
+            let v = net.axle_speed(group[0], y, v);
             let v_ref = match &net.contact {
                 Some(crate::contact::ContactLaw::Polach { model, .. }) => {
                     crate::contact::polach::reference_speed(v, model.regularisation_speed_mps)
