@@ -73,6 +73,16 @@ pub fn chart(
     legend: LegendPosition,
 ) -> Result<(), String> {
     register();
+    if let Some(dir) = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty() && !d.is_dir())
+    {
+        return Err(format!(
+            "{}: cannot write the plot, the directory {} does not exist",
+            path.display(),
+            dir.display()
+        ));
+    }
     let ext = path
         .extension()
         .and_then(|e| e.to_str())

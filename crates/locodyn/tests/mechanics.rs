@@ -286,3 +286,43 @@ fn closed_loop_sd1_readheres_and_larger_reduction_slopes_slip_less() {
     let (s2, s10, s40) = (max_slip(&r2), max_slip(&r10), max_slip(&r40));
     assert!(s2 > s10 && s10 > s40, "{s2} {s10} {s40}");
 }
+
+/// The frequency of the first mode whose most energetic state is `state`, at `set`.
+fn wu_frequency(set: &[&str], state: &str) -> f64 {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/wu_drive.toml"
+    ))
+    .unwrap();
+    let (_, _, m) = at_initial_steady_state(&load(&text, set)).expect("steady");
+    m.modes
+        .iter()
+        .find(|x| x.dominant[0] == state)
+        .unwrap_or_else(|| panic!("no mode led by {state}: {:?}", m.modes))
+        .frequency_hz
+}
+
+/// Seed 002's wheelset frequencies: at K_beta = 5 MN m/rad (where the shipped drive's unknown
+/// inertias are calibrated) 17 Hz rotational and 24 Hz longitudinal to 2 %; the predictions
+/// for the stiffer couplings within the spread of frequencies read off the paper's spectra
+/// (23 Hz at 8 MN m/rad to 10 %, 40 Hz at 30 MN m/rad to 15 %); the longitudinal mode moves
+/// with K_px and hardly with K_beta.
+#[test]
+fn seed002_wheelset_frequencies_against_the_coupling_stiffness() {
+    let k_beta = |v: &str| format!("drives.axle.springs[1].stiffness={v} MN*m/rad");
+    let rot5 = wu_frequency(&[], "k_beta_twist_rad");
+    let long5 = wu_frequency(&[], "k_px_deflection_m");
+    assert!((rot5 / 17.0 - 1.0).abs() < 0.02, "{rot5}");
+    assert!((long5 / 24.0 - 1.0).abs() < 0.02, "{long5}");
+    let rot8 = wu_frequency(&[&k_beta("8")], "k_beta_twist_rad");
+    assert!((rot8 / 23.0 - 1.0).abs() < 0.10, "{rot8}");
+    let rot30 = wu_frequency(&[&k_beta("30")], "k_beta_twist_rad");
+    assert!((rot30 / 40.0 - 1.0).abs() < 0.15, "{rot30}");
+    let long30 = wu_frequency(&[&k_beta("30")], "k_px_deflection_m");
+    assert!((long30 / long5 - 1.0).abs() < 0.03, "{long30} {long5}");
+    let soft = wu_frequency(
+        &["drives.axle.links[0].stiffness=20 MN/m"],
+        "k_px_deflection_m",
+    );
+    assert!(soft < 0.6 * long5, "{soft}");
+}
