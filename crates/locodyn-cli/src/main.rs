@@ -75,6 +75,8 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
         #[command(flatten)]
+        point: OperatingPoint,
+        #[command(flatten)]
         overrides: Overrides,
     },
     /// Tractive-effort curve, resistance and load curves and hauling capacity of a scenario.
@@ -167,27 +169,45 @@ fn main() -> ExitCode {
             json,
             vary: Some(vary),
             plot,
+            point,
             overrides,
-        } => cmd_modes_vary(&scenario, &overrides.set, &vary, json, plot.as_deref()),
+        } => cmd_modes_vary(
+            &scenario,
+            &overrides.set,
+            &point,
+            &vary,
+            json,
+            plot.as_deref(),
+        ),
         Command::Modes {
             scenario,
             json,
             vary: None,
+            point,
             overrides,
             ..
-        } => match load(Some(&scenario), &overrides.set) {
-            Ok((sc, _)) => match locodyn::analysis::modes::at_initial_steady_state(&sc) {
-                Ok((_, _, m)) => {
-                    print_modes(&m, json);
-                    ExitCode::SUCCESS
-                }
+        } => {
+            let (set, target) = match point.resolve(&overrides.set) {
+                Ok(x) => x,
                 Err(e) => {
                     eprintln!("error: {e}");
-                    ExitCode::from(1)
+                    return ExitCode::from(1);
                 }
-            },
-            Err(code) => code,
-        },
+            };
+            match load(Some(&scenario), &set) {
+                Ok((sc, _)) => match locodyn::analysis::modes::at_operating_point(&sc, target) {
+                    Ok((_, _, m)) => {
+                        print_modes(&m, json);
+                        ExitCode::SUCCESS
+                    }
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        ExitCode::from(1)
+                    }
+                },
+                Err(code) => code,
+            }
+        }
         Command::Schema => {
             println!(
                 "{}",
@@ -272,10 +292,85 @@ fn modes_json(m: &locodyn::analysis::modes::Modes) -> serde_json::Value {
     })
 }
 
-/// `modes --vary path=v1,v2,...`: the modes at each value.
+/// The operating point of `modes`: without options the scenario's initial steady state.
+#[derive(clap::Args, Clone, Debug, Default)]
+struct OperatingPoint {
+    /// Speed of the operating point (sets train.initial_speed), e.g. "60 km/h".
+    #[arg(long)]
+    speed: Option<String>,
+    /// Sum of the wheels' creep forces, e.g. "300 kN": the motor commands are scaled to give
+    /// it and an external load holds the speed (as on a roller rig).
+    #[arg(long, conflicts_with_all = ["slip", "acceleration"])]
+    traction: Option<String>,
+    /// Mean slip velocity of the wheels, e.g. "0.5 m/s" (beyond the adhesion peak the creep
+    /// slope, and the damping it gives, is negative).
+    #[arg(long, conflicts_with = "acceleration")]
+    slip: Option<String>,
+    /// The traction that accelerates the whole train at this rate, e.g. "0.8 m/s^2".
+    #[arg(long)]
+    acceleration: Option<String>,
+}
+
+impl OperatingPoint {
+    /// The overrides with the speed, and the held target.
+    fn resolve(
+        &self,
+        set: &[String],
+    ) -> Result<(Vec<String>, Option<locodyn::sim::steady::HeldTarget>), String> {
+        use locodyn::sim::steady::HeldTarget;
+        use locodyn::units::Expect;
+        let mut s = set.to_vec();
+        if let Some(v) = &self.speed {
+            adhesion::quantity("speed", v, Expect::SPEED)?;
+            s.push(format!("train.initial_speed={v}"));
+        }
+        let accel = Expect {
+            dim: locodyn::units::Dim::new(1, 0, -2, 0, 0),
+            si_unit: "m/s^2",
+            what: "acceleration",
+        };
+        let target = match (&self.traction, &self.slip, &self.acceleration) {
+            (Some(f), _, _) => Some(HeldTarget::Traction(adhesion::quantity(
+                "traction",
+                f,
+                Expect::FORCE,
+            )?)),
+            (_, Some(w), _) => Some(HeldTarget::Slip(adhesion::quantity(
+                "slip",
+                w,
+                Expect::SPEED,
+            )?)),
+            (_, _, Some(a)) => Some(HeldTarget::Acceleration(adhesion::quantity(
+                "acceleration",
+                a,
+                accel,
+            )?)),
+            _ => None,
+        };
+        Ok((s, target))
+    }
+
+    /// With one of its own options set to `value` (for `--vary speed=...` and the like).
+    fn with(&self, name: &str, value: &str) -> Option<OperatingPoint> {
+        let mut p = self.clone();
+        let v = Some(value.to_string());
+        match name {
+            "speed" => p.speed = v,
+            "traction" => (p.traction, p.slip, p.acceleration) = (v, None, None),
+            "slip" => (p.traction, p.slip, p.acceleration) = (None, v, None),
+            "acceleration" => (p.traction, p.slip, p.acceleration) = (None, None, v),
+            _ => return None,
+        }
+        Some(p)
+    }
+}
+
+/// `modes --vary path=v1,v2,...`: the modes at each value; the path is a scenario value or one
+/// of the operating point's `speed`, `traction`, `slip`, `acceleration`.
 fn cmd_modes_vary(
     scenario: &Path,
     set: &[String],
+    point: &OperatingPoint,
     vary: &str,
     json: bool,
     plot: Option<&Path>,
@@ -295,13 +390,25 @@ fn cmd_modes_vary(
     }
     let mut rows = Vec::new();
     for v in &values {
-        let mut s = set.to_vec();
-        s.push(format!("{path}={v}"));
+        let (mut s, p) = match point.with(path.trim(), v) {
+            Some(p) => (set.to_vec(), p),
+            None => (set.to_vec(), point.clone()),
+        };
+        if point.with(path.trim(), v).is_none() {
+            s.push(format!("{path}={v}"));
+        }
+        let (s, target) = match p.resolve(&s) {
+            Ok(x) => x,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
+        };
         let (sc, _) = match load(Some(scenario), &s) {
             Ok(x) => x,
             Err(code) => return code,
         };
-        match locodyn::analysis::modes::at_initial_steady_state(&sc) {
+        match locodyn::analysis::modes::at_operating_point(&sc, target) {
             Ok((_, _, m)) => rows.push((v.to_string(), m)),
             Err(e) => {
                 eprintln!("error: {path} = {v}: {e}");

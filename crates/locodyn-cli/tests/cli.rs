@@ -504,6 +504,50 @@ fn modes_json_and_vary() {
     assert!(dir.join("f.svg").exists());
 }
 
+/// `--vary slip=...` over the operating point: past the adhesion peak the seed-002 drive's
+/// rotational mode has negative damping; a bad unit is an error naming the option.
+#[test]
+fn modes_at_chosen_slip_and_speed() {
+    let scenario = format!(
+        "{}/../../scenarios/wu_drive.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let o = locodyn()
+        .args([
+            "modes",
+            "--json",
+            "--speed",
+            "40 km/h",
+            "--vary",
+            "slip=0.3 m/s,1 m/s",
+        ])
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let zeta = |r: &serde_json::Value| {
+        r["modes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["dominant"][0] == "k_beta_twist_rad")
+            .unwrap()["damping_ratio"]
+            .as_f64()
+            .unwrap()
+    };
+    let rows = j.as_array().unwrap();
+    assert!(zeta(&rows[0]) > 0.0 && zeta(&rows[1]) < 0.0);
+    let o = locodyn()
+        .args(["modes", "--traction", "80 m/s"])
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("--traction") && e.contains("N"), "{e}");
+}
+
 #[test]
 fn spectrum_of_a_known_tone() {
     let dir = temp_dir("spectrum");

@@ -326,3 +326,39 @@ fn seed002_wheelset_frequencies_against_the_coupling_stiffness() {
     );
     assert!(soft < 0.6 * long5, "{soft}");
 }
+
+/// The operating point held at a chosen traction delivers it, and at a chosen slip runs at it;
+/// beyond the adhesion peak (seed 002's stick-slip) the drive's rotational mode loses its
+/// damping, before the peak it keeps it.
+#[test]
+fn held_operating_points_deliver_their_target_and_the_falling_branch_undamps_the_drive() {
+    use locodyn::sim::steady::HeldTarget;
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/wu_drive.toml"
+    ))
+    .unwrap();
+    let sc = load(&text, &[]);
+    let (system, y, _) =
+        modes::at_operating_point(&sc, Some(HeldTarget::Traction(80e3))).expect("held");
+    let (force, _) = system.wheel_totals(0.0, &y);
+    assert!((force - 80e3).abs() < 1e-3, "{force}");
+    let rotational = |w: f64| {
+        let (system, y, m) =
+            modes::at_operating_point(&sc, Some(HeldTarget::Slip(w))).expect("held");
+        assert!((system.wheel_totals(0.0, &y).1 - w).abs() < 1e-9);
+        m.modes
+            .into_iter()
+            .find(|x| x.dominant[0] == "k_beta_twist_rad")
+            .expect("rotational mode")
+            .damping_ratio
+    };
+    assert!(rotational(0.3) > 0.05);
+    assert!(rotational(1.0) < 0.0);
+    // The acceleration target is the traction for the whole train's mass at that rate plus
+    // its resistance (73.58 kN here).
+    let (system, y, _) =
+        modes::at_operating_point(&sc, Some(HeldTarget::Acceleration(0.1))).expect("held");
+    let (force, _) = system.wheel_totals(0.0, &y);
+    assert!((force - (30e3 * 0.1 + 73583.808)).abs() < 1e-3, "{force}");
+}

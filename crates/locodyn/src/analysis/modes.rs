@@ -146,15 +146,36 @@ pub fn modes(system: &System, y: &[f64], inputs: &Inputs) -> Modes {
 pub fn at_initial_steady_state(
     sc: &crate::scenario::Scenario,
 ) -> Result<(System, Vec<f64>, Modes), String> {
+    at_operating_point(sc, None)
+}
+
+/// The modes at the scenario's initial speed with the wheels at a chosen traction or mean slip
+/// (the motor commands scaled, the speed held by an external load,
+/// [`crate::sim::steady::solve_held`]), or, without a target, at its initial steady state.
+pub fn at_operating_point(
+    sc: &crate::scenario::Scenario,
+    target: Option<crate::sim::steady::HeldTarget>,
+) -> Result<(System, Vec<f64>, Modes), String> {
     use crate::sim::steady::{self, SteadyUnknown};
     let system = System::new(sc);
     let y0 = system.initial_state(sc.train.initial_position_m, sc.train.initial_speed_mps);
-    let unknown = if system.networks.is_empty() {
-        SteadyUnknown::Speed
-    } else {
-        SteadyUnknown::Nothing
+    let (state, inputs) = match target {
+        Some(t) => {
+            let (st, inputs) =
+                steady::solve_held(&system, &y0, t).map_err(|e| format!("operating point: {e}"))?;
+            (st.state, inputs)
+        }
+        None => {
+            let unknown = if system.networks.is_empty() {
+                SteadyUnknown::Speed
+            } else {
+                SteadyUnknown::Nothing
+            };
+            let st = steady::solve(&system, &y0, unknown)
+                .map_err(|e| format!("operating point: {e}"))?;
+            (st.state, system.default_inputs())
+        }
     };
-    let st = steady::solve(&system, &y0, unknown).map_err(|e| format!("operating point: {e}"))?;
-    let m = modes(&system, &st.state, &system.default_inputs());
-    Ok((system, st.state, m))
+    let m = modes(&system, &state, &inputs);
+    Ok((system, state, m))
 }

@@ -71,15 +71,38 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
         }
         r[m - 1] = dy[V];
     };
+    match gauss_newton(&mut z, m, &mut residual) {
+        Ok((iterations, norm)) => finish(system, y0, &free, &z, unknown, iterations, norm),
+        Err(norm) => Err(format!(
+            "the steady-state solve did not converge (largest residual {norm:.3e}); {}",
+            match unknown {
+                SteadyUnknown::Throttle => "the traction cannot hold the initial speed",
+                SteadyUnknown::Speed => "there is no balancing speed for the driver's throttle",
+                SteadyUnknown::Nothing =>
+                    "the drives' torques do not balance the resistance at the initial speed",
+            }
+        )),
+    }
+}
+
+/// Damped Gauss-Newton on the m residuals of z (SVD least-squares steps, central differences):
+/// the iterations and the largest residual when it closes below 1e-9, else that residual.
+fn gauss_newton(
+    z: &mut Vec<f64>,
+    m: usize,
+    residual: &mut dyn FnMut(&[f64], &mut [f64]),
+) -> Result<(usize, f64), f64> {
+    let n = z.len();
     let mut r = vec![0.0; m];
     let mut jac = vec![0.0; m * n];
     let mut rp = vec![0.0; m];
     let mut rm = vec![0.0; m];
+    let max_norm = |r: &[f64]| r.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     for iteration in 0..60 {
-        residual(&z, &mut r);
-        let norm = r.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        residual(z, &mut r);
+        let norm = max_norm(&r);
         if norm < 1e-12 {
-            return finish(system, y0, &free, &z, unknown, iteration, norm);
+            return Ok((iteration, norm));
         }
         for j in 0..n {
             let h = 1e-6 * z[j].abs().max(1e-3);
@@ -92,36 +115,28 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
                 jac[i * n + j] = (rp[i] - rm[i]) / (2.0 * h);
             }
         }
-        let step = solve_dense(&jac, &r, m, n).ok_or_else(|| {
-            "the steady-state Jacobian is singular: the acceleration does not depend on the unknown".to_string()
-        })?;
+        let Some(step) = solve_dense(&jac, &r, m, n) else {
+            return Err(norm);
+        };
         // Damped Newton: halve the step until the residual decreases.
         let mut lambda = 1.0;
         loop {
             let trial: Vec<f64> = z.iter().zip(&step).map(|(a, s)| a - lambda * s).collect();
             residual(&trial, &mut rp);
-            let trial_norm = rp.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-            if trial_norm < norm || lambda < 1e-6 {
-                z = trial;
+            if max_norm(&rp) < norm || lambda < 1e-6 {
+                *z = trial;
                 break;
             }
             lambda *= 0.5;
         }
     }
-    residual(&z, &mut r);
-    let norm = r.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    residual(z, &mut r);
+    let norm = max_norm(&r);
     if norm < 1e-9 {
-        return finish(system, y0, &free, &z, unknown, 60, norm);
+        Ok((60, norm))
+    } else {
+        Err(norm)
     }
-    Err(format!(
-        "the steady-state solve did not converge (largest residual {norm:.3e}); {}",
-        match unknown {
-            SteadyUnknown::Throttle => "the traction cannot hold the initial speed",
-            SteadyUnknown::Speed => "there is no balancing speed for the driver's throttle",
-            SteadyUnknown::Nothing =>
-                "the drives' torques do not balance the resistance at the initial speed",
-        }
-    ))
 }
 
 fn finish(
@@ -188,4 +203,97 @@ fn solve_dense(jac: &[f64], r: &[f64], m: usize, n: usize) -> Option<Vec<f64>> {
     svd.solve(&b, smax * 1e-12)
         .ok()
         .map(|x| x.iter().copied().collect())
+}
+
+/// An operating point held by an external load (as on a roller rig) for the modal analysis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HeldTarget {
+    /// The sum of the wheels' creep forces [N].
+    Traction(f64),
+    /// The wheels' mean slip velocity [m/s].
+    Slip(f64),
+    /// The traction that would accelerate the whole train at this rate [m/s²]: its mass with
+    /// the vehicles' rotating masses times the rate, plus its resistance, curve resistance and
+    /// grade force at the speed (seed 001's modes against the operating acceleration).
+    Acceleration(f64),
+}
+
+/// The steady state at the given speed (already in `y0`) where the wheels deliver a chosen
+/// traction or run at a chosen mean slip: the motor commands are scaled by one factor and an
+/// external load force on the lead vehicle ([`Inputs::load_force_n`]) holds the speed.
+/// Unknowns: the free states, the torque scale and the load; residuals: the free states'
+/// derivatives, the acceleration and the target.
+pub fn solve_held(
+    system: &System,
+    y0: &[f64],
+    target: HeldTarget,
+) -> Result<(SteadyState, Inputs), String> {
+    let free = system.free_states();
+    let base = system.default_inputs();
+    if base.motor_torque_nm.iter().all(|t| *t == 0.0) {
+        return Err("an operating point at a chosen traction or slip scales the motors' torque commands, and every command is zero (a motor under V/f control takes none)".into());
+    }
+    let target = match target {
+        HeldTarget::Acceleration(a) => {
+            let f = system.forces(0.0, y0, &base);
+            HeldTarget::Traction(
+                system.train.effective_mass_kg * a + f.resistance + f.curve_resistance + f.gravity,
+            )
+        }
+        t => t,
+    };
+    let nominal = system.nominal();
+    let n = free.len() + 2;
+    let mut z: Vec<f64> = free.iter().map(|&i| y0[i]).collect();
+    z.push(1.0);
+    z.push(0.0);
+    let mut y = y0.to_vec();
+    let mut dy = vec![0.0; system.len()];
+    let inputs_at = |z: &[f64]| Inputs {
+        motor_torque_nm: base.motor_torque_nm.iter().map(|t| t * z[n - 2]).collect(),
+        load_force_n: z[n - 1],
+        ..base.clone()
+    };
+    let force_scale = system.train.effective_mass_kg;
+    let mut residual = |z: &[f64], r: &mut [f64]| {
+        for (k, &i) in free.iter().enumerate() {
+            y[i] = z[k];
+        }
+        let inputs = inputs_at(z);
+        system.rhs(0.0, &y, &inputs, &mut dy);
+        for (k, &i) in free.iter().enumerate() {
+            r[k] = dy[i] / nominal[i];
+        }
+        r[n - 2] = dy[V];
+        let (force, slip) = system.wheel_totals(0.0, &y);
+        r[n - 1] = match target {
+            HeldTarget::Slip(w) => (slip - w) / w.abs().max(0.01),
+            HeldTarget::Traction(f) | HeldTarget::Acceleration(f) => (force - f) / force_scale,
+        };
+    };
+    match gauss_newton(&mut z, n, &mut residual) {
+        Ok((iterations, norm)) => {
+            let mut state = y0.to_vec();
+            for (k, &i) in free.iter().enumerate() {
+                state[i] = z[k];
+            }
+            Ok((
+                SteadyState {
+                    state,
+                    throttle_limit: None,
+                    iterations,
+                    residual: norm,
+                },
+                inputs_at(&z),
+            ))
+        }
+        Err(norm) => Err(format!(
+            "no steady state at the chosen {} (largest residual {norm:.3e}): {}",
+            match target {
+                HeldTarget::Slip(_) => "slip",
+                _ => "traction",
+            },
+            "it may lie beyond the adhesion limit, or the motors cannot give the torque"
+        )),
+    }
 }

@@ -91,6 +91,11 @@ pub struct Inputs {
     pub throttle_limit: f64,
     /// Torque command of every drive motor, in the order of the drives and their motors [N m].
     pub motor_torque_nm: Vec<f64>,
+    /// An external force on the lead vehicle [N], forward positive: zero in a run; the load
+    /// that holds a drive at an operating point it could not keep by itself (the modal
+    /// analysis at a chosen traction or slip, as on a roller rig). Its work counts as traction
+    /// work in the ledger.
+    pub load_force_n: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -440,7 +445,26 @@ impl System {
                 .iter()
                 .flat_map(|n| n.motors.iter().map(|m| m.motor.torque_nm))
                 .collect(),
+            load_force_n: 0.0,
         }
+    }
+
+    /// The sum of the wheels' creep forces [N] and their mean slip velocity [m/s] at (t, y);
+    /// (0, 0) without wheels.
+    pub fn wheel_totals(&self, t: f64, y: &[f64]) -> (f64, f64) {
+        let (mut force, mut slip, mut count) = (0.0, 0.0, 0usize);
+        for net in &self.networks {
+            let v = y[self.vehicle_speed_index(net.vehicle)];
+            let site = self.site(t, self.vehicle_front(y, net.vehicle));
+            let moment = self.body_moment(net, y);
+            for k in 0..net.wheels.len() {
+                let (f, w) = net.wheel_force(k, y, v, site, moment);
+                force += f;
+                slip += w;
+                count += 1;
+            }
+        }
+        (force, if count > 0 { slip / count as f64 } else { 0.0 })
     }
 
     /// The global index of each drive motor by name.
@@ -936,7 +960,8 @@ impl System {
         let u = self.throttle(t, inputs);
         let zero = S::zero();
         let nv = self.train.vehicles.len();
-        dy[V] = zero;
+        // The lead vehicle's force accumulator starts with the held load (zero in a run).
+        dy[V] = S::from(inputs.load_force_n);
         if let Some(c) = &self.chain {
             dy[c.speed0..c.speed0 + nv - 1].fill(zero);
         }
@@ -946,7 +971,7 @@ impl System {
                 dy[sp.state0] = zero;
             }
         }
-        let mut unit_work = zero;
+        let mut unit_work = y[V] * inputs.load_force_n;
         for slot in &self.traction {
             let f = self.unit_force(slot, t, y, u, Some(dy));
             let iv = self.vehicle_speed_index(slot.vehicle);
