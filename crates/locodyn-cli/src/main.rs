@@ -61,6 +61,8 @@ enum Command {
     },
     /// Print the JSON Schema of the scenario format.
     Schema,
+    /// List the drive presets, or one preset's parameters with their defaults.
+    Presets { name: Option<String> },
     /// Modal analysis about the scenario's initial steady state (controllers off).
     Modes {
         scenario: PathBuf,
@@ -206,6 +208,33 @@ fn main() -> ExitCode {
                     }
                 },
                 Err(code) => code,
+            }
+        }
+        Command::Presets { name } => {
+            use locodyn::scenario::presets::PRESETS;
+            match name {
+                None => {
+                    for p in &PRESETS {
+                        println!("{:16} {}", p.name, p.what);
+                    }
+                    ExitCode::SUCCESS
+                }
+                Some(n) => match PRESETS.iter().find(|p| p.name == n) {
+                    Some(p) => {
+                        println!("{}: {}", p.name, p.what);
+                        for (k, v) in p.parameters {
+                            println!("  {k:28} {v}");
+                        }
+                        ExitCode::SUCCESS
+                    }
+                    None => {
+                        eprintln!(
+                            "error: no drive preset `{n}`; the presets are {}",
+                            PRESETS.map(|p| p.name).join(", ")
+                        );
+                        ExitCode::from(1)
+                    }
+                },
             }
         }
         Command::Schema => {

@@ -651,3 +651,18 @@ fn every_shipped_scenario_checks() {
     }
     assert!(n >= 12, "only {n} scenario files found");
 }
+
+#[test]
+fn presets_are_listed_with_their_defaults() {
+    let o = locodyn().args(["presets"]).output().unwrap();
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    for p in ["seed000", "seed002", "eu11", "nose_suspended"] {
+        assert!(out.contains(p), "{out}");
+    }
+    let o = locodyn().args(["presets", "seed002"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&o.stdout).contains("k_beta                       5 MN*m/rad"));
+    let o = locodyn().args(["presets", "seed004"]).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("seed002"));
+}

@@ -204,6 +204,9 @@ pub struct Wheel {
     /// The wheelset mass the wheel belongs to; without one, the wheel runs at the speed of
     /// its vehicle's body and its force acts on it.
     pub mass: Option<usize>,
+    /// The amplitude of the drive coupling's unbalanced force as a share of the static load
+    /// (seed-001 eq. 3, |F_R| ≤ 0.005 Q_s), 0 without.
+    pub unbalance: f64,
 }
 
 /// A motor: torque on a node through a ratio (T_node = ratio × T_motor, ω_motor = ratio ×
@@ -405,6 +408,19 @@ impl Network {
         dn
     }
 
+    /// The static load of wheel k with the unbalanced force of its drive's coupling [N]:
+    /// Q_s (1 + u sin φ), φ = (x − offset)/r the wheel's angle of rolling (seed 001: the
+    /// unbalance turns with the hollow shaft, which turns with the wheelset; the slip, a few per
+    /// cent at most, is left out of the angle, so the frequency is v/(2π r)).
+    #[inline]
+    fn static_load(&self, k: usize, site: WheelSite) -> f64 {
+        let w = &self.wheels[k];
+        if w.unbalance == 0.0 {
+            return w.load_n;
+        }
+        w.load_n * (1.0 + w.unbalance * ((site.x_m - w.offset_m) / w.radius_m).sin())
+    }
+
     /// The speed over ground of wheel k's axle [m/s]: its wheelset mass's, or the body's v.
     #[inline]
     pub fn axle_speed<S: Real>(&self, k: usize, y: &[S], v: S) -> S {
@@ -425,8 +441,7 @@ impl Network {
         site: WheelSite,
         body_moment: S,
     ) -> S {
-        let w = &self.wheels[k];
-        let quasi_static = self.transferred_load(k, y, v, body_moment) + w.load_n;
+        let quasi_static = self.transferred_load(k, y, v, body_moment) + self.static_load(k, site);
         match &self.vertical {
             Some(vt) => {
                 let (eta, rate) = self.profile_under(k, v, site);
@@ -576,7 +591,8 @@ impl Network {
             p.damping += dissipation;
         }
         for (k, w) in self.wheels.iter().enumerate() {
-            let quasi_static = self.transferred_load(k, y, v, body_moment) + w.load_n;
+            let quasi_static =
+                self.transferred_load(k, y, v, body_moment) + self.static_load(k, site);
             // The vertical model, where there is one, gives the wheel load of the contact.
             let load = match &self.vertical {
                 Some(vt) => {

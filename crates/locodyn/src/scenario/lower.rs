@@ -1484,6 +1484,7 @@ fn lower_drives(
                 None => Some(None),
                 Some(s) => frames::mass_index(l, dname, d, s, &g("mass")).map(Some),
             };
+            let unbalance = l.opt_positive(&w.unbalance, Expect::RATIO, &g("unbalance"), 0.0, true);
             let r = l.positive(&w.radius, Expect::LENGTH, &g("radius"), false);
             let q = l.positive(&w.load, Expect::FORCE, &g("load"), false);
             let off = l.opt_positive(&w.offset, Expect::LENGTH, &g("offset"), 0.0, true);
@@ -1499,7 +1500,7 @@ fn lower_drives(
                 ),
                 None => Some(crate::vertical::RailSide::Centre),
             };
-            match (node, r, q, off, side, mass) {
+            match (node, r, q, off, side, mass, unbalance) {
                 (
                     Some(node),
                     Some(radius_m),
@@ -1507,7 +1508,9 @@ fn lower_drives(
                     Some(offset_m),
                     Some(side),
                     Some(mass),
+                    Some(unbalance),
                 ) => wheels.push(Wheel {
+                    unbalance,
                     mass,
                     side,
                     name: w.name.get().trim().to_string(),
@@ -2496,15 +2499,32 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
     let supplies = motors::lower_supplies(l, &raw.supplies);
     let motor_types =
         motors::lower_motor_types(l, &raw.motor_types, supplies.as_deref().unwrap_or(&[]));
+    let mut expanded = BTreeMap::new();
+    for (name, d) in &raw.drives {
+        match crate::scenario::presets::expand(d) {
+            Ok(e) => {
+                expanded.insert(name.clone(), e);
+            }
+            Err(errors) => {
+                for e in errors {
+                    l.err(
+                        e.span,
+                        format!("drives.{name}.presets: {}", e.message),
+                        e.help,
+                    );
+                }
+            }
+        }
+    }
     let mut drives = lower_drives(
         l,
-        &raw.drives,
+        &expanded,
         raw.contact.is_some(),
         motor_types.as_ref(),
         train.as_ref().map_or(usize::MAX, |t| t.vehicles.len()),
     );
     if let (Some(d), Some(t)) = (&mut drives, &train) {
-        if !frames::build_load_transfer(l, &raw.drives, d, &t.vehicles, !t.couplers.is_empty()) {
+        if !frames::build_load_transfer(l, &expanded, d, &t.vehicles, !t.couplers.is_empty()) {
             drives = None;
         }
     }

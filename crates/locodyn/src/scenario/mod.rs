@@ -6,6 +6,7 @@
 
 mod lower;
 pub mod model;
+pub mod presets;
 pub mod raw;
 pub mod source;
 

@@ -230,6 +230,29 @@ pub struct RawWheel {
     pub side: Option<SStr>,
     /// The drive's wheelset mass the wheel belongs to (default: the vehicle's body).
     pub mass: Option<SStr>,
+    /// The unbalanced force of the drive's coupling (seed-001 eq. 3) as a share of the static
+    /// wheel load, e.g. "0.5 %": a wheel load change of that amplitude at the wheel's rotation.
+    pub unbalance: Option<Q>,
+}
+
+/// A drive preset: `type` ("seed000", "seed002", "eu11", "nose_suspended"), the `name` its
+/// elements are prefixed with, the wheels' `offset` behind the vehicle's front, `leading`, the
+/// motor's `torque` and `motor_type`, for a preset with a wheelset mass the `bogie` mass of
+/// the drive it stands under (default: K_px to the body), and `parameters` (quantities with
+/// units) replacing the preset's defaults.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawPreset {
+    #[serde(rename = "type")]
+    pub kind: SStr,
+    pub name: SStr,
+    pub offset: Option<Q>,
+    pub leading: Option<bool>,
+    pub torque: Option<Q>,
+    pub motor_type: Option<SStr>,
+    pub bogie: Option<SStr>,
+    #[serde(default)]
+    pub parameters: BTreeMap<String, Q>,
 }
 
 /// A translational mass of a drive (a wheelset, a bogie frame), part of its vehicle's mass.
@@ -345,6 +368,11 @@ pub struct RawSupply {
 pub struct RawDrive {
     /// The consist position (from 1) of the vehicle that carries the drive (default 1).
     pub vehicle: Option<Sp<i64>>,
+    /// Ready-made axles (docs/models/mechanics.md, "Drive presets"), expanded before the
+    /// drive's own elements, which may join them.
+    #[serde(default)]
+    pub presets: Vec<RawPreset>,
+    #[serde(default)]
     pub nodes: Vec<RawNode>,
     #[serde(default)]
     pub springs: Vec<RawSpring>,

@@ -698,7 +698,7 @@ impl System {
             for w in &net.wheels {
                 v.push(format!("{}_force_n", w.name));
                 v.push(format!("{}_slip_velocity_mps", w.name));
-                if net.vertical.is_some() || net.transfer.is_some() {
+                if Self::loads_vary(net) {
                     v.push(format!("{}_load_n", w.name));
                 }
             }
@@ -736,6 +736,14 @@ impl System {
             }
         }
         v
+    }
+
+    /// Whether a drive's wheel loads change (a vertical model, load transfer, an unbalance):
+    /// then each wheel's load is recorded.
+    fn loads_vary(net: &Network) -> bool {
+        net.vertical.is_some()
+            || net.transfer.is_some()
+            || net.wheels.iter().any(|w| w.unbalance != 0.0)
     }
 
     /// Motors with an electrical model report stator current, frequency and voltage.
@@ -776,8 +784,7 @@ impl System {
                     + n.springs.len()
                     + n.masses.len()
                     + n.links.len()
-                    + (2 + usize::from(n.vertical.is_some() || n.transfer.is_some()))
-                        * n.wheels.len()
+                    + (2 + usize::from(Self::loads_vary(n))) * n.wheels.len()
                     + n.motors
                         .iter()
                         .map(|m| 5 + 3 * usize::from(Self::is_electrical(m)))
@@ -1173,7 +1180,7 @@ impl System {
                 out[k] = f;
                 out[k + 1] = slip;
                 k += 2;
-                if net.vertical.is_some() || net.transfer.is_some() {
+                if Self::loads_vary(net) {
                     out[k] = net.wheel_load(i, y, v, site, moment);
                     k += 1;
                 }
