@@ -77,3 +77,29 @@ impl MonotoneCubic {
             + h11 * (h * self.slope[i + 1])
     }
 }
+
+/// Piecewise-linear interpolation through (x_i, y_i) sorted by x, held constant beyond the
+/// ends; `points` must not be empty.
+pub fn linear(points: &[(f64, f64)], x: f64) -> f64 {
+    let n = points.partition_point(|p| p.0 <= x);
+    if n == 0 {
+        return points[0].1;
+    }
+    if n == points.len() {
+        return points[n - 1].1;
+    }
+    let ((x0, y0), (x1, y1)) = (points[n - 1], points[n]);
+    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+}
+
+#[cfg(test)]
+mod linear_tests {
+    #[test]
+    fn linear_interpolates_and_holds_the_ends() {
+        let p = [(0.0, 10.0), (2.0, 20.0), (4.0, 0.0)];
+        assert_eq!(super::linear(&p, -1.0), 10.0);
+        assert_eq!(super::linear(&p, 1.0), 15.0);
+        assert_eq!(super::linear(&p, 3.0), 10.0);
+        assert_eq!(super::linear(&p, 9.0), 0.0);
+    }
+}

@@ -126,20 +126,6 @@ pub struct Irregularity {
     pub band_rad_per_m: (f64, f64),
 }
 
-/// SplitMix64: a small, well-mixed seeded generator for the phases.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// Why a record cannot be generated.
 #[derive(Clone, Debug, PartialEq)]
 pub enum IrregularityError {
@@ -200,7 +186,7 @@ pub fn generate(
     if dw > w_lo * (1.0 + 1e-12) || k_first == 0 || k_first > k_last {
         return Err(IrregularityError::EmptyBand);
     }
-    let mut rng = SplitMix64(seed);
+    let mut rng = crate::rng::SplitMix64(seed);
     let mut planner = RealFftPlanner::<f64>::new();
     let ifft = planner.plan_fft_inverse(n);
     let mut make = |kind: Kind| -> Vec<f64> {

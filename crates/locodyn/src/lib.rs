@@ -14,6 +14,7 @@ pub mod mechanics;
 pub mod motor;
 pub mod real;
 pub mod resistance;
+pub mod rng;
 pub mod scenario;
 pub mod sim;
 pub mod summary;

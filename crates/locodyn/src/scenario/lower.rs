@@ -1,6 +1,7 @@
 //! From the file's serde types to the validated SI scenario, collecting every error with its
 //! location, expected unit and, where it helps, a suggestion.
 
+mod control;
 mod couplers;
 mod frames;
 mod motors;
@@ -2137,7 +2138,7 @@ fn lower_controllers(
         let Some(kind) = l.choice(
             &c.kind,
             &f("type"),
-            &[("speed", 0), ("combined_correction", 1)],
+            &[("speed", 0), ("combined_correction", 1), ("vehicle", 2)],
         ) else {
             ok = false;
             continue;
@@ -2162,12 +2163,23 @@ fn lower_controllers(
             ("hold_time", c.hold_time.is_some()),
             ("recovery_rates", c.recovery_rates.is_some()),
         ];
-        let (foreign, kind_name): (&[(&str, bool)], &str) = if kind == 0 {
-            (&slip_keys, "speed")
-        } else {
-            (&speed_keys, "combined_correction")
+        let vehicle_keys: [(&str, bool); 7] = [
+            ("force", c.force.is_some()),
+            ("max_force", c.max_force.is_some()),
+            ("taper", c.taper.is_some()),
+            ("axles", c.axles.is_some()),
+            ("limit_below", c.limit_below.is_some()),
+            ("slip_gain_p", c.slip_gain_p.is_some()),
+            ("slip_gain_i", c.slip_gain_i.is_some()),
+        ];
+        let sensor_key = [("sensor", c.sensor.is_some())];
+        let foreign: Vec<(&str, bool)> = match kind {
+            0 => [&slip_keys[..], &vehicle_keys, &sensor_key].concat(),
+            1 => [&speed_keys[..], &vehicle_keys].concat(),
+            _ => [&slip_keys[..], &speed_keys[1..]].concat(),
         };
-        for (k, present) in foreign {
+        let kind_name = ["speed", "combined_correction", "vehicle"][kind];
+        for (k, present) in &foreign {
             if *present {
                 l.err(
                     at.clone(),
@@ -2176,6 +2188,13 @@ fn lower_controllers(
                 );
                 ok = false;
             }
+        }
+        if kind == 2 {
+            match control::lower_vehicle_control(l, name, c, period, drives) {
+                Some(v) => out.push(ControllerSpec::Vehicle(v)),
+                None => ok = false,
+            }
+            continue;
         }
         if kind == 0 {
             let target = l.required(
@@ -2377,8 +2396,10 @@ fn lower_controllers(
                 ok = false;
             }
         }
+        let sensor = control::lower_sensor(l, &c.sensor, period, &f);
         match (
             period, motor, node, radius, reference, demand, a_t, v_st, tau, r_d, hold, rates,
+            sensor,
         ) {
             (
                 Some(p),
@@ -2393,7 +2414,9 @@ fn lower_controllers(
                 Some(r_d),
                 Some(hold),
                 Some(rates),
+                Some(sensor),
             ) => out.push(ControllerSpec::Slip(SlipControllerDef {
+                sensor,
                 name: name.clone(),
                 sample_period_s: p,
                 motor,

@@ -123,6 +123,32 @@ pub struct SlipControllerDef {
     pub reduction_rate_nmps: f64,
     pub hold_time_s: f64,
     pub recovery_rates_nmps: [f64; 3],
+    pub sensor: crate::sim::controller::SensorSpec,
+}
+
+/// An axle of a vehicle control unit, by the names of its motor and wheel node.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VehicleAxleDef {
+    pub motor: String,
+    pub node: String,
+    pub radius_m: f64,
+    pub share: f64,
+    pub slip_limit_mps: Option<f64>,
+}
+
+/// A vehicle control unit ([`crate::sim::controller::VehicleControl`]) by names.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VehicleControlDef {
+    pub name: String,
+    pub sample_period_s: f64,
+    pub force: Schedule,
+    pub max_force: Vec<(f64, f64)>,
+    pub target: Option<(f64, f64)>,
+    pub axles: Vec<VehicleAxleDef>,
+    pub limit_below_mps: f64,
+    pub gain_p: f64,
+    pub gain_i: f64,
+    pub sensor: crate::sim::controller::SensorSpec,
 }
 
 /// A discrete controller of the scenario.
@@ -130,6 +156,7 @@ pub struct SlipControllerDef {
 pub enum ControllerSpec {
     Speed(SpeedControllerSpec),
     Slip(SlipControllerDef),
+    Vehicle(VehicleControlDef),
 }
 
 impl ControllerSpec {
@@ -137,6 +164,7 @@ impl ControllerSpec {
         match self {
             ControllerSpec::Speed(s) => &s.name,
             ControllerSpec::Slip(s) => &s.name,
+            ControllerSpec::Vehicle(s) => &s.name,
         }
     }
 }

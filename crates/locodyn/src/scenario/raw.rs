@@ -697,6 +697,47 @@ pub struct RawController {
     pub reduction_rate: Option<Q>,
     pub hold_time: Option<Q>,
     pub recovery_rates: Option<Sp<Vec<Q>>>,
+    /// The speed sensors' quantisation and noise (combined_correction, vehicle).
+    pub sensor: Option<RawSensor>,
+    /// `vehicle`: the driver's tractive-force demand over time, linear between points (two
+    /// points at one time make a notch step).
+    pub force: Option<Sp<Vec<RawSchedulePoint>>>,
+    /// `vehicle`: the tractive-effort cap [[speed, force], ...].
+    pub max_force: Option<Sp<Vec<[Q; 2]>>>,
+    /// `vehicle`: with `target_speed`, the width below it over which the demand falls to 0
+    /// (default 2 km/h).
+    pub taper: Option<Q>,
+    /// `vehicle`: the axles it commands.
+    pub axles: Option<Vec<RawVehicleAxle>>,
+    /// `vehicle`: below this speed the axles' slip limits act (default 6 km/h, seed 000).
+    pub limit_below: Option<Q>,
+    /// `vehicle`: the slip limiter's torque reduction per slip excess, e.g. "20000 N*m*s/m".
+    pub slip_gain_p: Option<Q>,
+    /// `vehicle`: ... per integrated slip excess, e.g. "200000 N*m/m".
+    pub slip_gain_i: Option<Q>,
+}
+
+/// Speed sensors: `pulses_per_revolution` (a pulse count over each sample), `noise` (standard
+/// deviation on a circumferential speed), `ground_noise` (on the ground speed), `seed`.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawSensor {
+    pub pulses_per_revolution: Option<Q>,
+    pub noise: Option<Q>,
+    pub ground_noise: Option<Q>,
+    pub seed: Option<u64>,
+}
+
+/// An axle of a vehicle control unit: its `motor`, the wheel `node` and `radius` whose slip it
+/// watches, its `share` of the demand (default 1) and its `slip_limit` (none by default).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawVehicleAxle {
+    pub motor: SStr,
+    pub node: SStr,
+    pub radius: Q,
+    pub share: Option<Q>,
+    pub slip_limit: Option<Q>,
 }
 
 /// "ground", or the names of the wheels whose smallest circumferential speed is the reference.

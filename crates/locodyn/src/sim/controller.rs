@@ -1,7 +1,8 @@
 //! Discrete controllers: plain Rust state machines called at their sample instants between
 //! integration segments; their outputs are held (zero-order hold) until the next sample.
 
-use crate::scenario::SpeedControllerSpec;
+use crate::rng::SplitMix64;
+use crate::scenario::{Schedule, SpeedControllerSpec};
 
 /// A state change of a controller, as summary.json reports it.
 #[derive(Clone, Debug, PartialEq)]
@@ -223,6 +224,7 @@ pub struct SlipController {
     acceleration: f64,
     last_speed: Option<f64>,
     hold_count: u64,
+    sensors: Sensors,
 }
 
 /// Parameters of the combined-correction controller (defaults: seed-002 Table 1, SD1).
@@ -247,11 +249,79 @@ pub struct SlipControllerSpec {
     pub reduction_rate_nmps: f64,
     pub hold_samples: u64,
     pub recovery_rates_nmps: [f64; 3],
+    /// Whether the demand follows a vehicle control unit (else `demand_nm` stays).
+    pub follows_demand: bool,
+    pub sensor: SensorSpec,
+}
+
+/// What a drive control unit's speed sensors make of the true speeds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorSpec {
+    /// Resolution of a wheel's angular speed [rad/s]: a pulse count over one sample,
+    /// 2π/(pulses per revolution × T_s); 0 for none.
+    pub resolution_radps: f64,
+    /// Standard deviation of white Gaussian noise on a circumferential speed [m/s].
+    pub noise_mps: f64,
+    /// Standard deviation of the noise on the ground speed (radar) [m/s].
+    pub ground_noise_mps: f64,
+    pub seed: u64,
+}
+
+impl SensorSpec {
+    /// Exact measurement.
+    pub const IDEAL: SensorSpec = SensorSpec {
+        resolution_radps: 0.0,
+        noise_mps: 0.0,
+        ground_noise_mps: 0.0,
+        seed: 0,
+    };
+}
+
+/// The speed sensors of one controller: quantisation and noise, deterministic for the seed.
+#[derive(Clone, Debug)]
+pub struct Sensors {
+    spec: SensorSpec,
+    rng: SplitMix64,
+}
+
+impl Sensors {
+    pub fn new(spec: SensorSpec) -> Sensors {
+        Sensors {
+            rng: SplitMix64(spec.seed),
+            spec,
+        }
+    }
+
+    /// The measured circumferential speed of a wheel turning at ω with radius r [m/s]:
+    /// r·q·round(ω/q) + σ n, q the resolution, n standard normal.
+    pub fn wheel(&mut self, omega_radps: f64, radius_m: f64) -> f64 {
+        let q = self.spec.resolution_radps;
+        let w = if q > 0.0 {
+            (omega_radps / q).round() * q
+        } else {
+            omega_radps
+        };
+        let mut u = w * radius_m;
+        if self.spec.noise_mps > 0.0 {
+            u += self.spec.noise_mps * self.rng.next_normal();
+        }
+        u
+    }
+
+    /// The measured ground speed [m/s].
+    pub fn ground(&mut self, speed_mps: f64) -> f64 {
+        if self.spec.ground_noise_mps > 0.0 {
+            speed_mps + self.spec.ground_noise_mps * self.rng.next_normal()
+        } else {
+            speed_mps
+        }
+    }
 }
 
 impl SlipController {
     pub fn new(spec: SlipControllerSpec) -> Self {
         SlipController {
+            sensors: Sensors::new(spec.sensor),
             torque_nm: spec.demand_nm,
             reference_torque_nm: spec.demand_nm,
             spec,
@@ -264,6 +334,30 @@ impl SlipController {
 
     pub fn torque_nm(&self) -> f64 {
         self.torque_nm
+    }
+
+    /// What the controller's sensors give at state y: the measured node's circumferential
+    /// speed, and the ground speed or the smallest measured wheel speed as the reference.
+    pub fn measure(&mut self, y: &[f64]) -> SlipMeasurement {
+        let sp = &self.spec;
+        let reference = if sp.reference_wheels.is_empty() {
+            self.sensors.ground(y[sp.ground_state])
+        } else {
+            let mut m = f64::INFINITY;
+            for &(i, r) in &sp.reference_wheels {
+                m = m.min(self.sensors.wheel(y[i], r));
+            }
+            m
+        };
+        SlipMeasurement {
+            circumferential_speed_mps: self.sensors.wheel(y[sp.speed_state], sp.radius_m),
+            reference_speed_mps: reference,
+        }
+    }
+
+    /// A new torque demand from the vehicle control unit, for the samples from now on.
+    pub fn set_demand(&mut self, demand_nm: f64) {
+        self.spec.demand_nm = demand_nm;
     }
 
     pub fn state(&self) -> SlipState {
@@ -381,6 +475,162 @@ impl SlipController {
     }
 }
 
+/// States of the vehicle control unit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VehicleState {
+    /// No tractive-force demand.
+    Idle,
+    /// The demand goes to the drives as asked.
+    Traction,
+    /// A slip-velocity limit holds back at least one axle.
+    Limiting,
+}
+
+impl VehicleState {
+    pub const NAMES: [&'static str; 3] = ["IDLE", "TRACTION", "LIMITING"];
+
+    pub fn code(self) -> usize {
+        self as usize
+    }
+
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self.code()]
+    }
+}
+
+/// One axle (drive control unit) of a vehicle control unit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VehicleAxle {
+    /// Global index of the motor it commands.
+    pub motor: usize,
+    /// Tractive force per motor torque in the steady drive, s/r [1/m] (s the speed ratio of
+    /// motor to wheel, r the wheel radius).
+    pub force_per_torque_pm: f64,
+    /// Its share of the demand (normalised over the unit's axles).
+    pub share: f64,
+    /// State index of the measured wheel speed, its radius, and the ground speed's state.
+    pub speed_state: usize,
+    pub radius_m: f64,
+    pub ground_state: usize,
+    /// The slip-velocity limit below the limiting speed [m/s], if any.
+    pub slip_limit_mps: Option<f64>,
+}
+
+/// Parameters of a vehicle control unit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VehicleControlSpec {
+    pub name: String,
+    pub sample_period_s: f64,
+    /// The driver's tractive-force demand over time [N]: notches as steps, ramps as slopes.
+    pub force: Schedule,
+    /// The tractive-effort cap over speed, (speed m/s, force N), linear between points.
+    pub max_force: Vec<(f64, f64)>,
+    /// Target speed and taper width [m/s]: the demand falls linearly to zero over the taper
+    /// below the target.
+    pub target: Option<(f64, f64)>,
+    pub axles: Vec<VehicleAxle>,
+    /// Below this ground speed the slip limits act [m/s].
+    pub limit_below_mps: f64,
+    /// PI gains of the slip limiter: torque reduction per slip excess [N m s/m] and per
+    /// integrated excess [N m/m].
+    pub gain_p: f64,
+    pub gain_i: f64,
+    pub sensor: SensorSpec,
+}
+
+/// The vehicle control unit (seed 000's VCU and DCUs): the driver's tractive-force demand,
+/// capped over speed and tapered to a target speed, split over the axles by their shares and
+/// turned into motor torques T = F_k/(s/r); below `limit_below` each axle's slip velocity is
+/// held to its limit by a PI reduction of its torque, R = clamp(K_p e + K_i ∫e, 0, T) with
+/// e = v_s − v_lim and ∫e kept non-negative (seed 000: below 6 km/h, 1.08 km/h on the first
+/// and 0.72 km/h on the second wheelset).
+#[derive(Clone, Debug)]
+pub struct VehicleControl {
+    pub spec: VehicleControlSpec,
+    state: VehicleState,
+    force_n: f64,
+    integral: Vec<f64>,
+    torques_nm: Vec<f64>,
+    sensors: Sensors,
+}
+
+impl VehicleControl {
+    pub fn new(spec: VehicleControlSpec) -> Self {
+        let n = spec.axles.len();
+        VehicleControl {
+            sensors: Sensors::new(spec.sensor),
+            spec,
+            state: VehicleState::Idle,
+            force_n: 0.0,
+            integral: vec![0.0; n],
+            torques_nm: vec![0.0; n],
+        }
+    }
+
+    pub fn state(&self) -> VehicleState {
+        self.state
+    }
+
+    /// The tractive-force demand after the speed cap and the target taper [N].
+    pub fn force_n(&self) -> f64 {
+        self.force_n
+    }
+
+    /// The torque command of each axle's motor [N m].
+    pub fn torques_nm(&self) -> &[f64] {
+        &self.torques_nm
+    }
+
+    /// One sample at t with the state y.
+    pub fn sample(&mut self, t: f64, y: &[f64], log: &mut Vec<Transition>) {
+        let sp = &self.spec;
+        let ts = sp.sample_period_s;
+        let v = self.sensors.ground(y[super::system::V]);
+        let mut f = sp.force.value(t).max(0.0);
+        if !sp.max_force.is_empty() {
+            f = f.min(crate::interp::linear(&sp.max_force, v.abs()));
+        }
+        if let Some((target, taper)) = sp.target {
+            f *= ((target - v) / taper).clamp(0.0, 1.0);
+        }
+        self.force_n = f;
+        let total_share: f64 = sp.axles.iter().map(|a| a.share).sum();
+        let mut limiting = false;
+        for (k, a) in sp.axles.iter().enumerate() {
+            let demand = f * a.share / total_share / a.force_per_torque_pm;
+            let mut torque = demand;
+            match a.slip_limit_mps {
+                Some(limit) if v < sp.limit_below_mps => {
+                    let u = self.sensors.wheel(y[a.speed_state], a.radius_m);
+                    let e = u - self.sensors.ground(y[a.ground_state]) - limit;
+                    self.integral[k] = (self.integral[k] + ts * e).max(0.0);
+                    let r = (sp.gain_p * e + sp.gain_i * self.integral[k]).clamp(0.0, demand);
+                    torque -= r;
+                    limiting |= r > 0.0;
+                }
+                _ => self.integral[k] = 0.0,
+            }
+            self.torques_nm[k] = torque;
+        }
+        let to = if f <= 0.0 {
+            VehicleState::Idle
+        } else if limiting {
+            VehicleState::Limiting
+        } else {
+            VehicleState::Traction
+        };
+        if to != self.state {
+            log.push(Transition {
+                time_s: t,
+                controller: self.spec.name.clone(),
+                from: self.state.name(),
+                to: to.name(),
+            });
+            self.state = to;
+        }
+    }
+}
+
 #[cfg(test)]
 mod slip_tests {
     use super::*;
@@ -401,6 +651,8 @@ mod slip_tests {
             reduction_rate_nmps: 10_000.0,
             hold_samples: 100,
             recovery_rates_nmps: [3000.0, 1500.0, 600.0],
+            follows_demand: false,
+            sensor: SensorSpec::IDEAL,
         }
     }
 
@@ -512,5 +764,115 @@ mod slip_tests {
         // a crosses 0.5 m/s² after ln(2)/ln(11/10) ≈ 7.3 samples: the 8th rise detects.
         assert_eq!(log[0].to, "REDUCE");
         assert!((log[0].time_s - 0.008).abs() < 1e-12, "{}", log[0].time_s);
+    }
+}
+
+#[cfg(test)]
+mod vehicle_tests {
+    use super::*;
+
+    /// Two axles of force_per_torque 5 1/m; state y = [x, v, ω1, ω2] with r = 0.5 m.
+    fn unit(limit: Option<f64>) -> VehicleControl {
+        let axle = |k: usize, share: f64| VehicleAxle {
+            motor: k,
+            force_per_torque_pm: 5.0,
+            share,
+            speed_state: 2 + k,
+            radius_m: 0.5,
+            ground_state: 1,
+            slip_limit_mps: limit,
+        };
+        VehicleControl::new(VehicleControlSpec {
+            name: "vcu".into(),
+            sample_period_s: 0.01,
+            force: Schedule {
+                points: vec![(0.0, 0.0), (1.0, 0.0), (1.0, 100e3)],
+            },
+            max_force: vec![(0.0, 80e3), (10.0, 80e3), (20.0, 40e3)],
+            target: Some((30.0, 2.0)),
+            axles: vec![axle(0, 1.0), axle(1, 3.0)],
+            limit_below_mps: 6.0 / 3.6,
+            gain_p: 1e4,
+            gain_i: 1e5,
+            sensor: SensorSpec::IDEAL,
+        })
+    }
+
+    #[test]
+    fn demand_is_capped_tapered_and_split() {
+        let mut c = unit(None);
+        let mut log = Vec::new();
+        c.sample(0.5, &[0.0, 5.0, 10.0, 10.0], &mut log);
+        assert_eq!(
+            (c.state(), c.torques_nm()),
+            (VehicleState::Idle, &[0.0, 0.0][..])
+        );
+        // The notch at 1 s: 100 kN capped to 80 kN at 5 m/s, split 1:3, T = F/5.
+        c.sample(1.0, &[0.0, 5.0, 10.0, 10.0], &mut log);
+        assert_eq!(c.state(), VehicleState::Traction);
+        assert_eq!(c.torques_nm(), &[4000.0, 12000.0]);
+        // At 15 m/s the cap is 60 kN; at 29 m/s the taper leaves half of the 40 kN cap.
+        c.sample(1.01, &[0.0, 15.0, 30.0, 30.0], &mut log);
+        assert!((c.force_n() - 60e3).abs() < 1e-9);
+        c.sample(1.02, &[0.0, 29.0, 58.0, 58.0], &mut log);
+        assert!((c.force_n() - 20e3).abs() < 1e-9);
+        assert_eq!(
+            log.iter().map(|t| (t.from, t.to)).collect::<Vec<_>>(),
+            [("IDLE", "TRACTION")]
+        );
+    }
+
+    #[test]
+    fn the_slip_limit_reduces_the_torque_below_its_speed_only() {
+        let mut c = unit(Some(0.3));
+        let mut log = Vec::new();
+        // v = 1 m/s < 6 km/h; axle 1 slips 0.5 m/s (excess 0.2), axle 2 0.1 m/s.
+        let y = [0.0, 1.0, 3.0, 2.2];
+        c.sample(1.0, &y, &mut log);
+        let e: f64 = 0.2;
+        let first = 1e4 * e + 1e5 * 0.01 * e;
+        assert!(
+            (c.torques_nm()[0] - (4000.0 - first)).abs() < 1e-9,
+            "{:?}",
+            c.torques_nm()
+        );
+        assert_eq!(c.torques_nm()[1], 12000.0);
+        assert_eq!(c.state(), VehicleState::Limiting);
+        // The integral grows while the excess lasts; the reduction never exceeds the demand.
+        for k in 1..500 {
+            c.sample(1.0 + 0.01 * k as f64, &y, &mut log);
+        }
+        assert_eq!(c.torques_nm()[0], 0.0);
+        // Above 6 km/h the limit is off and the integral is cleared.
+        c.sample(6.0, &[0.0, 2.0, 5.0, 4.0], &mut log);
+        assert_eq!(c.torques_nm(), &[4000.0, 12000.0]);
+        assert_eq!(c.state(), VehicleState::Traction);
+    }
+
+    /// A pulse-count sensor rounds ω to its resolution; noise has the given deviation and is
+    /// the same for the same seed.
+    #[test]
+    fn sensors_quantise_and_add_seeded_noise() {
+        let mut s = Sensors::new(SensorSpec {
+            resolution_radps: 0.25,
+            ..SensorSpec::IDEAL
+        });
+        assert_eq!(s.wheel(10.1, 0.5), 5.0);
+        assert_eq!(s.wheel(10.2, 0.5), 5.125);
+        let spec = SensorSpec {
+            noise_mps: 0.02,
+            seed: 7,
+            ..SensorSpec::IDEAL
+        };
+        let (mut a, mut b) = (Sensors::new(spec), Sensors::new(spec));
+        let xs: Vec<f64> = (0..20000).map(|_| a.wheel(10.0, 0.5) - 5.0).collect();
+        assert_eq!(
+            xs[..10],
+            (0..10)
+                .map(|_| b.wheel(10.0, 0.5) - 5.0)
+                .collect::<Vec<_>>()[..]
+        );
+        let sd = (xs.iter().map(|x| x * x).sum::<f64>() / xs.len() as f64).sqrt();
+        assert!((sd / 0.02 - 1.0).abs() < 0.03, "{sd}");
     }
 }

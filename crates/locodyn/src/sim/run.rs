@@ -18,7 +18,8 @@ use diffsol::{
 use num_dual::Dual64;
 
 use super::controller::{
-    Measurements, SlipController, SlipControllerSpec, SlipMeasurement, SpeedController, Transition,
+    Measurements, SlipController, SlipControllerSpec, SpeedController, Transition, VehicleAxle,
+    VehicleControl, VehicleControlSpec, VehicleState,
 };
 use super::ledger::EnergyLedger;
 use super::steady::{self, SteadyUnknown};
@@ -132,21 +133,68 @@ impl std::error::Error for SetupError {}
 /// The discrete controllers of a run.
 struct Controllers {
     speed: Vec<SpeedController>,
+    vehicle: Vec<VehicleControl>,
     slip: Vec<SlipController>,
-    /// Next sample index of each controller, speed controllers first.
+    /// Next sample index of each controller: speed controllers, vehicle control units, slip
+    /// controllers.
     next: Vec<u64>,
-    /// The inputs without controllers (the motors' demands).
+    /// The inputs without controllers (the motors' scenario torques).
     base: Inputs,
+    /// The torque demand of every motor: the scenario's, or a vehicle control unit's; a slip
+    /// controller on the motor modulates it.
+    demand: Vec<f64>,
 }
 
 impl Controllers {
     fn new(specs: &[ControllerSpec], system: &System) -> Result<Controllers, SetupError> {
         let mut speed = Vec::new();
+        let mut vehicle = Vec::new();
         let mut slip = Vec::new();
         let base = system.default_inputs();
         for s in specs {
             match s {
                 ControllerSpec::Speed(s) => speed.push(SpeedController::new(s.clone())),
+                ControllerSpec::Vehicle(d) => {
+                    let mut axles = Vec::new();
+                    for a in &d.axles {
+                        let missing =
+                            |what: &str| SetupError(format!("controller `{}`: no {what}", d.name));
+                        let motor = system
+                            .motor_index(&a.motor)
+                            .ok_or_else(|| missing("motor"))?;
+                        let ratio = system.speed_ratio(motor, &a.node).ok_or_else(|| {
+                            SetupError(format!(
+                                "controller `{}`: node `{}` is not joined to motor `{}` by the springs of its drive",
+                                d.name, a.node, a.motor
+                            ))
+                        })?;
+                        axles.push(VehicleAxle {
+                            motor,
+                            force_per_torque_pm: ratio / a.radius_m,
+                            share: a.share,
+                            speed_state: system
+                                .node_speed_index(&a.node)
+                                .ok_or_else(|| missing("node"))?,
+                            radius_m: a.radius_m,
+                            ground_state: system
+                                .ground_speed_index(&a.node)
+                                .ok_or_else(|| missing("node"))?,
+                            slip_limit_mps: a.slip_limit_mps,
+                        });
+                    }
+                    vehicle.push(VehicleControl::new(VehicleControlSpec {
+                        name: d.name.clone(),
+                        sample_period_s: d.sample_period_s,
+                        force: d.force.clone(),
+                        max_force: d.max_force.clone(),
+                        target: d.target,
+                        axles,
+                        limit_below_mps: d.limit_below_mps,
+                        gain_p: d.gain_p,
+                        gain_i: d.gain_i,
+                        sensor: d.sensor,
+                    }));
+                }
                 ControllerSpec::Slip(d) => {
                     let missing =
                         |what: &str| SetupError(format!("controller `{}`: no {what}", d.name));
@@ -181,13 +229,40 @@ impl Controllers {
                         reduction_rate_nmps: d.reduction_rate_nmps,
                         hold_samples: (d.hold_time_s / d.sample_period_s).round() as u64,
                         recovery_rates_nmps: d.recovery_rates_nmps,
+                        follows_demand: false,
+                        sensor: d.sensor,
                     }));
                 }
             }
         }
+        // A slip controller without a demand of its own follows the unit commanding its motor.
+        for (c, s) in slip.iter_mut().zip(specs.iter().filter_map(|s| match s {
+            ControllerSpec::Slip(d) => Some(d),
+            _ => None,
+        })) {
+            let commanded = vehicle
+                .iter()
+                .any(|v| v.spec.axles.iter().any(|a| a.motor == c.spec.motor));
+            if commanded && s.demand_nm.is_none() {
+                c.spec.follows_demand = true;
+            }
+        }
+        let mut seen = vec![false; base.motor_torque_nm.len()];
+        for v in &vehicle {
+            for a in &v.spec.axles {
+                if std::mem::replace(&mut seen[a.motor], true) {
+                    return Err(SetupError(format!(
+                        "controller `{}`: a motor is commanded by two axles or two vehicle control units",
+                        v.spec.name
+                    )));
+                }
+            }
+        }
         Ok(Controllers {
-            next: vec![0; speed.len() + slip.len()],
+            next: vec![0; speed.len() + vehicle.len() + slip.len()],
+            demand: base.motor_torque_nm.clone(),
             speed,
+            vehicle,
             slip,
             base,
         })
@@ -197,6 +272,7 @@ impl Controllers {
         self.speed
             .iter()
             .map(|c| c.spec.sample_period_s)
+            .chain(self.vehicle.iter().map(|c| c.spec.sample_period_s))
             .chain(self.slip.iter().map(|c| c.spec.sample_period_s))
     }
 
@@ -215,6 +291,7 @@ impl Controllers {
             ((tk - t).abs() <= 1e-9 * t.abs().max(1.0)).then_some(tk)
         };
         let ns = self.speed.len();
+        let nv = self.vehicle.len();
         for (c, k) in self.speed.iter_mut().zip(self.next.iter_mut()) {
             if let Some(tk) = due(*k, c.spec.sample_period_s) {
                 if let Some(tr) = c.sample(tk, Measurements { speed_mps: y[V] }) {
@@ -224,21 +301,22 @@ impl Controllers {
                 any = true;
             }
         }
-        for (c, k) in self.slip.iter_mut().zip(self.next[ns..].iter_mut()) {
+        for (c, k) in self.vehicle.iter_mut().zip(self.next[ns..].iter_mut()) {
             if let Some(tk) = due(*k, c.spec.sample_period_s) {
-                let reference = if c.spec.reference_wheels.is_empty() {
-                    y[c.spec.ground_state]
-                } else {
-                    c.spec
-                        .reference_wheels
-                        .iter()
-                        .map(|&(i, r)| y[i] * r)
-                        .fold(f64::INFINITY, f64::min)
-                };
-                let m = SlipMeasurement {
-                    circumferential_speed_mps: y[c.spec.speed_state] * c.spec.radius_m,
-                    reference_speed_mps: reference,
-                };
+                c.sample(tk, y, log);
+                for (a, &t) in c.spec.axles.iter().zip(c.torques_nm()) {
+                    self.demand[a.motor] = t;
+                }
+                *k += 1;
+                any = true;
+            }
+        }
+        for (c, k) in self.slip.iter_mut().zip(self.next[ns + nv..].iter_mut()) {
+            if let Some(tk) = due(*k, c.spec.sample_period_s) {
+                if c.spec.follows_demand {
+                    c.set_demand(self.demand[c.spec.motor]);
+                }
+                let m = c.measure(y);
                 c.sample(tk, m, log);
                 *k += 1;
                 any = true;
@@ -256,6 +334,7 @@ impl Controllers {
     /// Writes the controllers' held outputs into `inputs` (no allocation).
     fn update_inputs(&self, inputs: &mut Inputs) {
         inputs.throttle_limit = self.speed.iter().map(|c| c.output()).fold(1.0, f64::min);
+        inputs.motor_torque_nm.copy_from_slice(&self.demand);
         for c in &self.slip {
             inputs.motor_torque_nm[c.spec.motor] = c.torque_nm();
         }
@@ -268,13 +347,21 @@ impl Controllers {
                 format!("{}_state", c.spec.name),
             ]
         });
+        let vehicle = self.vehicle.iter().flat_map(|c| {
+            [
+                format!("{}_force_demand_n", c.spec.name),
+                format!("{}_state", c.spec.name),
+            ]
+            .into_iter()
+            .chain((1..=c.spec.axles.len()).map(|k| format!("{}_axle{k}_torque_nm", c.spec.name)))
+        });
         let slip = self.slip.iter().flat_map(|c| {
             [
                 format!("{}_torque_command_nm", c.spec.name),
                 format!("{}_state", c.spec.name),
             ]
         });
-        speed.chain(slip).collect()
+        speed.chain(vehicle).chain(slip).collect()
     }
 
     fn signals(&self, out: &mut [f64]) {
@@ -282,7 +369,13 @@ impl Controllers {
             out[2 * i] = c.output();
             out[2 * i + 1] = c.state().code() as f64;
         }
-        let o = 2 * self.speed.len();
+        let mut o = 2 * self.speed.len();
+        for c in &self.vehicle {
+            out[o] = c.force_n();
+            out[o + 1] = c.state().code() as f64;
+            out[o + 2..o + 2 + c.spec.axles.len()].copy_from_slice(c.torques_nm());
+            o += 2 + c.spec.axles.len();
+        }
         for (i, c) in self.slip.iter().enumerate() {
             out[o + 2 * i] = c.torque_nm();
             out[o + 2 * i + 1] = c.state().code() as f64;
@@ -298,6 +391,11 @@ impl Controllers {
                     super::controller::SpeedState::NAMES.to_vec(),
                 )
             })
+            .chain(
+                self.vehicle
+                    .iter()
+                    .map(|c| (c.spec.name.clone(), VehicleState::NAMES.to_vec())),
+            )
             .chain(self.slip.iter().map(|c| {
                 (
                     c.spec.name.clone(),

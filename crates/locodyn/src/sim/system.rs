@@ -485,6 +485,33 @@ impl System {
         })
     }
 
+    /// The speed ratio ω_motor/ω_node of motor `motor` (global index) to node `node` of its
+    /// drive in the steady drive (twists constant: ω_to = ω_from/n along every spring), or
+    /// None if the node is not in the motor's drive or not joined to it by springs.
+    pub fn speed_ratio(&self, motor: usize, node: &str) -> Option<f64> {
+        let net = self
+            .networks
+            .iter()
+            .find(|n| (n.motor0..n.motor0 + n.motors.len()).contains(&motor))?;
+        let m = &net.motors[motor - net.motor0].motor;
+        let target = net.nodes.iter().position(|n| n.name == node)?;
+        let mut speed = vec![None; net.nodes.len()];
+        speed[m.node] = Some(1.0);
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for s in &net.springs {
+                match (speed[s.from], speed[s.to]) {
+                    (Some(a), None) => speed[s.to] = Some(a / s.ratio),
+                    (None, Some(b)) => speed[s.from] = Some(b * s.ratio),
+                    _ => continue,
+                }
+                changed = true;
+            }
+        }
+        speed[target].map(|w| m.ratio / w)
+    }
+
     /// The state index of the speed of the vehicle carrying the drive with node `name`.
     pub fn ground_speed_index(&self, name: &str) -> Option<usize> {
         self.networks

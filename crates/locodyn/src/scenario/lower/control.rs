@@ -1,0 +1,266 @@
+//! Lowering of the vehicle control unit (`type = "vehicle"`) and of the controllers' speed
+//! sensors.
+
+use super::Lower;
+use crate::scenario::model::{DriveSpec, Schedule, VehicleAxleDef, VehicleControlDef};
+use crate::scenario::raw::{RawController, RawSchedulePoint, RawSensor, Sp};
+use crate::sim::controller::SensorSpec;
+use crate::text::nearest;
+use crate::units::{Dim, Expect};
+
+const GAIN_P: Expect = Expect {
+    dim: Dim::new(1, 1, -1, 0, 0),
+    si_unit: "N*m*s/m",
+    what: "torque per slip velocity",
+};
+
+const GAIN_I: Expect = Expect {
+    dim: Dim::new(1, 1, -2, 0, 0),
+    si_unit: "N*m/m",
+    what: "torque per integrated slip velocity",
+};
+
+/// The sensors of controller `f("sensor")` sampled every `period` s; ideal without a table.
+pub(super) fn lower_sensor(
+    l: &mut Lower,
+    raw: &Option<RawSensor>,
+    period: Option<f64>,
+    field: &dyn Fn(&str) -> String,
+) -> Option<SensorSpec> {
+    let Some(s) = raw else {
+        return Some(SensorSpec::IDEAL);
+    };
+    let ppr = match &s.pulses_per_revolution {
+        None => Some(None),
+        Some(q) => l
+            .positive(
+                q,
+                Expect::RATIO,
+                &field("sensor.pulses_per_revolution"),
+                false,
+            )
+            .map(Some),
+    };
+    let noise = l.opt_positive(&s.noise, Expect::SPEED, &field("sensor.noise"), 0.0, true);
+    let ground = l.opt_positive(
+        &s.ground_noise,
+        Expect::SPEED,
+        &field("sensor.ground_noise"),
+        0.0,
+        true,
+    );
+    let (ppr, noise, ground, period) = (ppr?, noise?, ground?, period?);
+    Some(SensorSpec {
+        resolution_radps: ppr.map_or(0.0, |n| 2.0 * std::f64::consts::PI / (n * period)),
+        noise_mps: noise,
+        ground_noise_mps: ground,
+        seed: s.seed.unwrap_or(1),
+    })
+}
+
+/// A schedule of (time, value) points in `expect` units: times not going back, at most two
+/// points at one time (a step).
+pub(super) fn lower_schedule(
+    l: &mut Lower,
+    points: &Sp<Vec<RawSchedulePoint>>,
+    field: &str,
+    expect: Expect,
+) -> Option<Schedule> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut ok = true;
+    for (i, p) in points.get().iter().enumerate() {
+        let t = l.q(&p.at, Expect::TIME, &format!("{field}[{i}].at"));
+        let v = l.q(&p.value, expect, &format!("{field}[{i}].value"));
+        let (Some(t), Some(v)) = (t, v) else {
+            ok = false;
+            continue;
+        };
+        let n = out.len();
+        if n > 0 && t < out[n - 1].0 {
+            l.err(
+                p.at.0.span(),
+                format!("{field}[{i}].at goes back in time"),
+                None,
+            );
+            ok = false;
+        } else if n > 1 && out[n - 2].0 == t && out[n - 1].0 == t {
+            l.err(
+                p.at.0.span(),
+                format!("{field}[{i}].at: a third point at one time; a step takes two"),
+                None,
+            );
+            ok = false;
+        }
+        out.push((t, v));
+    }
+    if out.is_empty() {
+        l.err(points.span(), format!("{field} has no points"), None);
+        return None;
+    }
+    ok.then_some(Schedule { points: out })
+}
+
+/// `type = "vehicle"`.
+pub(super) fn lower_vehicle_control(
+    l: &mut Lower,
+    name: &str,
+    c: &RawController,
+    period: Option<f64>,
+    drives: &[DriveSpec],
+) -> Option<VehicleControlDef> {
+    let f = |k: &str| format!("controllers.{name}.{k}");
+    let at = c.kind.span();
+    let force = match &c.force {
+        Some(p) => lower_schedule(l, p, &f("force"), Expect::FORCE),
+        None => {
+            l.err(
+                at.clone(),
+                format!(
+                    "missing `{}` (the driver's tractive-force demand, [{{ at, value }}, ...] in N)",
+                    f("force")
+                ),
+                None,
+            );
+            None
+        }
+    };
+    let mut max_force = Vec::new();
+    let mut ok = true;
+    if let Some(points) = &c.max_force {
+        for (i, [v, q]) in points.get().iter().enumerate() {
+            let v = l.positive(v, Expect::SPEED, &f(&format!("max_force[{i}][0]")), true);
+            let q = l.positive(q, Expect::FORCE, &f(&format!("max_force[{i}][1]")), true);
+            match (v, q) {
+                (Some(v), Some(q)) => {
+                    if max_force.last().is_some_and(|p: &(f64, f64)| p.0 >= v) {
+                        l.err(
+                            points.span(),
+                            format!("`{}`: the speeds must rise", f("max_force")),
+                            None,
+                        );
+                        ok = false;
+                    }
+                    max_force.push((v, q));
+                }
+                _ => ok = false,
+            }
+        }
+    }
+    let target = match &c.target_speed {
+        None => Some(None),
+        Some(q) => {
+            let v = l.positive(q, Expect::SPEED, &f("target_speed"), false);
+            let taper = l.opt_positive(&c.taper, Expect::SPEED, &f("taper"), 2.0 / 3.6, false);
+            match (v, taper) {
+                (Some(v), Some(w)) => Some(Some((v, w))),
+                _ => None,
+            }
+        }
+    };
+    let motors: Vec<&str> = drives
+        .iter()
+        .flat_map(|d| d.motors.iter().map(|m| m.name.as_str()))
+        .collect();
+    let nodes: Vec<&str> = drives
+        .iter()
+        .flat_map(|d| d.nodes.iter().map(|n| n.name.as_str()))
+        .collect();
+    let mut axles = Vec::new();
+    match &c.axles {
+        Some(list) if !list.is_empty() => {
+            for (i, a) in list.iter().enumerate() {
+                let g = |k: &str| f(&format!("axles[{i}].{k}"));
+                let mut known = |s: &crate::scenario::raw::SStr, list: &[&str], what: &str| {
+                    let n = s.get().trim();
+                    if list.contains(&n) {
+                        Some(n.to_string())
+                    } else {
+                        let help = nearest(n, list.iter().copied(), 2)
+                            .map(|x| format!("did you mean `{x}`?"));
+                        l.err(
+                            s.span(),
+                            format!("`{}`: no {what} `{n}` in the drives", g(what)),
+                            help,
+                        );
+                        None
+                    }
+                };
+                let motor = known(&a.motor, &motors, "motor");
+                let node = known(&a.node, &nodes, "node");
+                let radius = l.positive(&a.radius, Expect::LENGTH, &g("radius"), false);
+                let share = l.opt_positive(&a.share, Expect::RATIO, &g("share"), 1.0, false);
+                let limit = match &a.slip_limit {
+                    None => Some(None),
+                    Some(q) => l
+                        .positive(q, Expect::SPEED, &g("slip_limit"), true)
+                        .map(Some),
+                };
+                match (motor, node, radius, share, limit) {
+                    (Some(motor), Some(node), Some(radius_m), Some(share), Some(limit)) => axles
+                        .push(VehicleAxleDef {
+                            motor,
+                            node,
+                            radius_m,
+                            share,
+                            slip_limit_mps: limit,
+                        }),
+                    _ => ok = false,
+                }
+            }
+        }
+        _ => {
+            l.err(
+                at.clone(),
+                format!(
+                    "missing `{}` (the axles it commands: [{{ motor, node, radius, share, slip_limit }}, ...])",
+                    f("axles")
+                ),
+                None,
+            );
+            ok = false;
+        }
+    }
+    let limits = axles.iter().any(|a| a.slip_limit_mps.is_some());
+    let below = l.opt_positive(
+        &c.limit_below,
+        Expect::SPEED,
+        &f("limit_below"),
+        6.0 / 3.6,
+        true,
+    );
+    let gains = match (&c.slip_gain_p, &c.slip_gain_i, limits) {
+        (p, i, true) if p.is_some() || i.is_some() => {
+            let kp = l.opt_positive(p, GAIN_P, &f("slip_gain_p"), 0.0, true);
+            let ki = l.opt_positive(i, GAIN_I, &f("slip_gain_i"), 0.0, true);
+            kp.zip(ki)
+        }
+        (_, _, true) => {
+            l.err(
+                at.clone(),
+                format!(
+                    "axles with a `slip_limit` need the limiter's gains `{}` and `{}`",
+                    f("slip_gain_p"),
+                    f("slip_gain_i")
+                ),
+                Some("e.g. slip_gain_p = \"20000 N*m*s/m\", slip_gain_i = \"200000 N*m/m\"".into()),
+            );
+            None
+        }
+        _ => Some((0.0, 0.0)),
+    };
+    let sensor = lower_sensor(l, &c.sensor, period, &f);
+    let (force, target, below, (gain_p, gain_i), sensor, sample_period_s) =
+        (force?, target?, below?, gains?, sensor?, period?);
+    ok.then(|| VehicleControlDef {
+        name: name.to_string(),
+        sample_period_s,
+        force,
+        max_force,
+        target,
+        axles,
+        limit_below_mps: below,
+        gain_p,
+        gain_i,
+        sensor,
+    })
+}
