@@ -2138,7 +2138,13 @@ fn lower_controllers(
         let Some(kind) = l.choice(
             &c.kind,
             &f("type"),
-            &[("speed", 0), ("combined_correction", 1), ("vehicle", 2)],
+            &[
+                ("speed", 0),
+                ("combined_correction", 1),
+                ("vehicle", 2),
+                ("slope_seeking", 3),
+                ("max_adhesion", 4),
+            ],
         ) else {
             ok = false;
             continue;
@@ -2173,12 +2179,53 @@ fn lower_controllers(
             ("slip_gain_i", c.slip_gain_i.is_some()),
         ];
         let sensor_key = [("sensor", c.sensor.is_some())];
+        let slope_keys: [(&str, bool); 5] = [
+            ("test_amplitude", c.test_amplitude.is_some()),
+            ("test_frequency", c.test_frequency.is_some()),
+            ("demodulation_time", c.demodulation_time.is_some()),
+            ("desired_gradient", c.desired_gradient.is_some()),
+            ("reference_rate", c.reference_rate.is_some()),
+        ];
+        let peak_keys: [(&str, bool); 3] = [
+            ("observer_time", c.observer_time.is_some()),
+            ("seek_step", c.seek_step.is_some()),
+            ("seek_period", c.seek_period.is_some()),
+        ];
+        let reference_keys: [(&str, bool); 3] = [
+            ("min_slip", c.min_slip.is_some()),
+            ("max_slip", c.max_slip.is_some()),
+            ("initial_slip", c.initial_slip.is_some()),
+        ];
+        let adhesion = [&slope_keys[..], &peak_keys, &reference_keys].concat();
+        // The keys a type does not use: everything but its own.
         let foreign: Vec<(&str, bool)> = match kind {
-            0 => [&slip_keys[..], &vehicle_keys, &sensor_key].concat(),
-            1 => [&speed_keys[..], &vehicle_keys].concat(),
-            _ => [&slip_keys[..], &speed_keys[1..]].concat(),
+            0 => [&slip_keys[..], &vehicle_keys, &sensor_key, &adhesion].concat(),
+            1 => [&speed_keys[..], &vehicle_keys, &adhesion].concat(),
+            2 => [&slip_keys[..], &speed_keys[1..], &adhesion].concat(),
+            3 => [
+                &slip_keys[3..4],
+                &slip_keys[5..],
+                &speed_keys,
+                &vehicle_keys[..5],
+                &peak_keys,
+            ]
+            .concat(),
+            _ => [
+                &slip_keys[3..4],
+                &slip_keys[5..],
+                &speed_keys,
+                &vehicle_keys[..5],
+                &slope_keys,
+            ]
+            .concat(),
         };
-        let kind_name = ["speed", "combined_correction", "vehicle"][kind];
+        let kind_name = [
+            "speed",
+            "combined_correction",
+            "vehicle",
+            "slope_seeking",
+            "max_adhesion",
+        ][kind];
         for (k, present) in &foreign {
             if *present {
                 l.err(
@@ -2188,6 +2235,13 @@ fn lower_controllers(
                 );
                 ok = false;
             }
+        }
+        if kind >= 3 {
+            match control::lower_adhesion_control(l, name, c, period, kind == 4, drives) {
+                Some(v) => out.push(ControllerSpec::Adhesion(v)),
+                None => ok = false,
+            }
+            continue;
         }
         if kind == 2 {
             match control::lower_vehicle_control(l, name, c, period, drives) {

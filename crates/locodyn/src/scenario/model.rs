@@ -151,12 +151,32 @@ pub struct VehicleControlDef {
     pub sensor: crate::sim::controller::SensorSpec,
 }
 
+/// A slope-seeking or maximum-adhesion controller ([`crate::sim::adhesion`]) by names.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdhesionControlDef {
+    pub name: String,
+    pub sample_period_s: f64,
+    pub motor: String,
+    pub speed_node: String,
+    pub radius_m: f64,
+    /// Torque demand [N m]; `None`: the motor's torque, or its vehicle control unit's.
+    pub demand_nm: Option<f64>,
+    pub seeker: crate::sim::adhesion::Seeker,
+    pub min_slip_mps: f64,
+    pub max_slip_mps: f64,
+    pub initial_slip_mps: f64,
+    pub gain_p: f64,
+    pub gain_i: f64,
+    pub sensor: crate::sim::controller::SensorSpec,
+}
+
 /// A discrete controller of the scenario.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ControllerSpec {
     Speed(SpeedControllerSpec),
     Slip(SlipControllerDef),
     Vehicle(VehicleControlDef),
+    Adhesion(AdhesionControlDef),
 }
 
 impl ControllerSpec {
@@ -165,6 +185,7 @@ impl ControllerSpec {
             ControllerSpec::Speed(s) => &s.name,
             ControllerSpec::Slip(s) => &s.name,
             ControllerSpec::Vehicle(s) => &s.name,
+            ControllerSpec::Adhesion(s) => &s.name,
         }
     }
 }

@@ -715,6 +715,21 @@ pub struct RawController {
     pub slip_gain_p: Option<Q>,
     /// `vehicle`: ... per integrated slip excess, e.g. "200000 N*m/m".
     pub slip_gain_i: Option<Q>,
+    /// `slope_seeking`: the test torque's amplitude and frequency, the demodulation time
+    /// constant, the desired gradient dμ/dv_s (e.g. "0.05 s/m") and the reference's slew rate.
+    pub test_amplitude: Option<Q>,
+    pub test_frequency: Option<Q>,
+    pub demodulation_time: Option<Q>,
+    pub desired_gradient: Option<Q>,
+    pub reference_rate: Option<Q>,
+    /// `slope_seeking`, `max_adhesion`: the slip-velocity reference's range and start.
+    pub min_slip: Option<Q>,
+    pub max_slip: Option<Q>,
+    pub initial_slip: Option<Q>,
+    /// `max_adhesion`: the observer's time constant, the step and period of the search.
+    pub observer_time: Option<Q>,
+    pub seek_step: Option<Q>,
+    pub seek_period: Option<Q>,
 }
 
 /// Speed sensors: `pulses_per_revolution` (a pulse count over each sample), `noise` (standard

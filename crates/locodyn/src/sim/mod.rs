@@ -1,6 +1,7 @@
 //! The simulation kernel: the assembled system, discrete controllers, the integration loop, the
 //! steady-state initialisation and the energy ledger.
 
+pub mod adhesion;
 pub mod controller;
 pub mod ledger;
 pub mod run;

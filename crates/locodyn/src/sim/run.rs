@@ -17,6 +17,7 @@ use diffsol::{
 };
 use num_dual::Dual64;
 
+use super::adhesion::{AdhesionController, AdhesionControllerSpec, AdhesionPlant, AdhesionState};
 use super::controller::{
     Measurements, SlipController, SlipControllerSpec, SpeedController, Transition, VehicleAxle,
     VehicleControl, VehicleControlSpec, VehicleState,
@@ -135,8 +136,9 @@ struct Controllers {
     speed: Vec<SpeedController>,
     vehicle: Vec<VehicleControl>,
     slip: Vec<SlipController>,
+    adhesion: Vec<AdhesionController>,
     /// Next sample index of each controller: speed controllers, vehicle control units, slip
-    /// controllers.
+    /// controllers, adhesion controllers.
     next: Vec<u64>,
     /// The inputs without controllers (the motors' scenario torques).
     base: Inputs,
@@ -150,9 +152,52 @@ impl Controllers {
         let mut speed = Vec::new();
         let mut vehicle = Vec::new();
         let mut slip = Vec::new();
+        let mut adhesion = Vec::new();
         let base = system.default_inputs();
         for s in specs {
             match s {
+                ControllerSpec::Adhesion(d) => {
+                    let missing =
+                        |what: &str| SetupError(format!("controller `{}`: no {what}", d.name));
+                    let motor = system
+                        .motor_index(&d.motor)
+                        .ok_or_else(|| missing("motor"))?;
+                    let speed_ratio = system.speed_ratio(motor, &d.speed_node).ok_or_else(|| {
+                        SetupError(format!(
+                            "controller `{}`: node `{}` is not joined to motor `{}` by the springs of its drive",
+                            d.name, d.speed_node, d.motor
+                        ))
+                    })?;
+                    let (inertia_kgm2, wheel_load_n) = system
+                        .reflected_inertia_and_load(&d.speed_node)
+                        .ok_or_else(|| missing("node"))?;
+                    adhesion.push(AdhesionController::new(AdhesionControllerSpec {
+                        name: d.name.clone(),
+                        sample_period_s: d.sample_period_s,
+                        plant: AdhesionPlant {
+                            motor,
+                            speed_state: system
+                                .node_speed_index(&d.speed_node)
+                                .ok_or_else(|| missing("node"))?,
+                            radius_m: d.radius_m,
+                            ground_state: system
+                                .ground_speed_index(&d.speed_node)
+                                .ok_or_else(|| missing("node"))?,
+                            speed_ratio,
+                            inertia_kgm2,
+                            wheel_load_n,
+                        },
+                        seeker: d.seeker.clone(),
+                        demand_nm: d.demand_nm.unwrap_or(base.motor_torque_nm[motor]),
+                        follows_demand: false,
+                        min_slip_mps: d.min_slip_mps,
+                        max_slip_mps: d.max_slip_mps,
+                        initial_slip_mps: d.initial_slip_mps,
+                        gain_p: d.gain_p,
+                        gain_i: d.gain_i,
+                        sensor: d.sensor,
+                    }));
+                }
                 ControllerSpec::Speed(s) => speed.push(SpeedController::new(s.clone())),
                 ControllerSpec::Vehicle(d) => {
                     let mut axles = Vec::new();
@@ -247,6 +292,32 @@ impl Controllers {
                 c.spec.follows_demand = true;
             }
         }
+        for (c, s) in adhesion
+            .iter_mut()
+            .zip(specs.iter().filter_map(|s| match s {
+                ControllerSpec::Adhesion(d) => Some(d),
+                _ => None,
+            }))
+        {
+            let commanded = vehicle
+                .iter()
+                .any(|v| v.spec.axles.iter().any(|a| a.motor == c.spec.plant.motor));
+            if commanded && s.demand_nm.is_none() {
+                c.spec.follows_demand = true;
+            }
+        }
+        let mut driven = vec![false; base.motor_torque_nm.len()];
+        for m in slip
+            .iter()
+            .map(|c| c.spec.motor)
+            .chain(adhesion.iter().map(|c| c.spec.plant.motor))
+        {
+            if std::mem::replace(&mut driven[m], true) {
+                return Err(SetupError(
+                    "two wheel-slip or adhesion controllers command the same motor".into(),
+                ));
+            }
+        }
         let mut seen = vec![false; base.motor_torque_nm.len()];
         for v in &vehicle {
             for a in &v.spec.axles {
@@ -259,11 +330,12 @@ impl Controllers {
             }
         }
         Ok(Controllers {
-            next: vec![0; speed.len() + vehicle.len() + slip.len()],
+            next: vec![0; speed.len() + vehicle.len() + slip.len() + adhesion.len()],
             demand: base.motor_torque_nm.clone(),
             speed,
             vehicle,
             slip,
+            adhesion,
             base,
         })
     }
@@ -274,6 +346,7 @@ impl Controllers {
             .map(|c| c.spec.sample_period_s)
             .chain(self.vehicle.iter().map(|c| c.spec.sample_period_s))
             .chain(self.slip.iter().map(|c| c.spec.sample_period_s))
+            .chain(self.adhesion.iter().map(|c| c.spec.sample_period_s))
     }
 
     fn next_sample_time(&self) -> f64 {
@@ -322,6 +395,17 @@ impl Controllers {
                 any = true;
             }
         }
+        let na = ns + nv + self.slip.len();
+        for (c, k) in self.adhesion.iter_mut().zip(self.next[na..].iter_mut()) {
+            if let Some(tk) = due(*k, c.spec.sample_period_s) {
+                if c.spec.follows_demand {
+                    c.set_demand(self.demand[c.spec.plant.motor]);
+                }
+                c.sample(tk, y, log);
+                *k += 1;
+                any = true;
+            }
+        }
         any
     }
 
@@ -337,6 +421,9 @@ impl Controllers {
         inputs.motor_torque_nm.copy_from_slice(&self.demand);
         for c in &self.slip {
             inputs.motor_torque_nm[c.spec.motor] = c.torque_nm();
+        }
+        for c in &self.adhesion {
+            inputs.motor_torque_nm[c.spec.plant.motor] = c.torque_nm();
         }
     }
 
@@ -361,7 +448,16 @@ impl Controllers {
                 format!("{}_state", c.spec.name),
             ]
         });
-        speed.chain(vehicle).chain(slip).collect()
+        let adhesion = self.adhesion.iter().flat_map(|c| {
+            [
+                format!("{}_torque_command_nm", c.spec.name),
+                format!("{}_state", c.spec.name),
+                format!("{}_slip_reference_mps", c.spec.name),
+                format!("{}_gradient_spm", c.spec.name),
+                format!("{}_adhesion_force_n", c.spec.name),
+            ]
+        });
+        speed.chain(vehicle).chain(slip).chain(adhesion).collect()
     }
 
     fn signals(&self, out: &mut [f64]) {
@@ -379,6 +475,15 @@ impl Controllers {
         for (i, c) in self.slip.iter().enumerate() {
             out[o + 2 * i] = c.torque_nm();
             out[o + 2 * i + 1] = c.state().code() as f64;
+        }
+        let o = o + 2 * self.slip.len();
+        for (i, c) in self.adhesion.iter().enumerate() {
+            let s = &mut out[o + 5 * i..o + 5 * i + 5];
+            s[0] = c.torque_nm();
+            s[1] = c.state().code() as f64;
+            s[2] = c.slip_reference_mps();
+            s[3] = c.gradient_spm();
+            s[4] = c.adhesion_force_n();
         }
     }
 
@@ -402,6 +507,11 @@ impl Controllers {
                     super::controller::SlipState::NAMES.to_vec(),
                 )
             }))
+            .chain(
+                self.adhesion
+                    .iter()
+                    .map(|c| (c.spec.name.clone(), AdhesionState::NAMES.to_vec())),
+            )
             .collect()
     }
 }

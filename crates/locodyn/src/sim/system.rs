@@ -485,18 +485,11 @@ impl System {
         })
     }
 
-    /// The speed ratio ω_motor/ω_node of motor `motor` (global index) to node `node` of its
-    /// drive in the steady drive (twists constant: ω_to = ω_from/n along every spring), or
-    /// None if the node is not in the motor's drive or not joined to it by springs.
-    pub fn speed_ratio(&self, motor: usize, node: &str) -> Option<f64> {
-        let net = self
-            .networks
-            .iter()
-            .find(|n| (n.motor0..n.motor0 + n.motors.len()).contains(&motor))?;
-        let m = &net.motors[motor - net.motor0].motor;
-        let target = net.nodes.iter().position(|n| n.name == node)?;
+    /// The speed of every node of `net` relative to node `from` in the steady drive (twists
+    /// constant: ω_to = ω_from/n along every spring); None for nodes not joined to it.
+    fn relative_speeds(net: &Network, from: usize) -> Vec<Option<f64>> {
         let mut speed = vec![None; net.nodes.len()];
-        speed[m.node] = Some(1.0);
+        speed[from] = Some(1.0);
         let mut changed = true;
         while changed {
             changed = false;
@@ -509,7 +502,36 @@ impl System {
                 changed = true;
             }
         }
-        speed[target].map(|w| m.ratio / w)
+        speed
+    }
+
+    /// The speed ratio ω_motor/ω_node of motor `motor` (global index) to node `node` of its
+    /// drive in the steady drive, or None if the node is not in the motor's drive or not
+    /// joined to it by springs.
+    pub fn speed_ratio(&self, motor: usize, node: &str) -> Option<f64> {
+        let net = self
+            .networks
+            .iter()
+            .find(|n| (n.motor0..n.motor0 + n.motors.len()).contains(&motor))?;
+        let m = &net.motors[motor - net.motor0].motor;
+        let target = net.nodes.iter().position(|n| n.name == node)?;
+        Self::relative_speeds(net, m.node)[target].map(|w| m.ratio / w)
+    }
+
+    /// The inertia of node `node`'s drive reflected to it, Σ J_j (ω_j/ω_node)² over the nodes
+    /// joined to it [kg m²], and the static load of the drive's wheels [N].
+    pub fn reflected_inertia_and_load(&self, node: &str) -> Option<(f64, f64)> {
+        let net = self
+            .networks
+            .iter()
+            .find(|n| n.nodes.iter().any(|x| x.name == node))?;
+        let k = net.nodes.iter().position(|x| x.name == node)?;
+        let inertia = Self::relative_speeds(net, k)
+            .iter()
+            .zip(&net.nodes)
+            .filter_map(|(w, n)| w.map(|w| n.inertia_kgm2 * w * w))
+            .sum();
+        Some((inertia, net.wheels.iter().map(|w| w.load_n).sum()))
     }
 
     /// The state index of the speed of the vehicle carrying the drive with node `name`.

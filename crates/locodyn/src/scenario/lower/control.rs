@@ -2,7 +2,9 @@
 //! sensors.
 
 use super::Lower;
-use crate::scenario::model::{DriveSpec, Schedule, VehicleAxleDef, VehicleControlDef};
+use crate::scenario::model::{
+    AdhesionControlDef, DriveSpec, Schedule, VehicleAxleDef, VehicleControlDef,
+};
 use crate::scenario::raw::{RawController, RawSchedulePoint, RawSensor, Sp};
 use crate::sim::controller::SensorSpec;
 use crate::text::nearest;
@@ -261,6 +263,184 @@ pub(super) fn lower_vehicle_control(
         limit_below_mps: below,
         gain_p,
         gain_i,
+        sensor,
+    })
+}
+
+/// A gradient dμ/dv_s [s/m].
+const GRADIENT: Expect = Expect {
+    dim: Dim::new(-1, 0, 1, 0, 0),
+    si_unit: "s/m",
+    what: "adhesion gradient dmu/dv",
+};
+
+/// `type = "slope_seeking"` (`peak` false) or `"max_adhesion"` (`peak` true).
+pub(super) fn lower_adhesion_control(
+    l: &mut Lower,
+    name: &str,
+    c: &RawController,
+    period: Option<f64>,
+    peak: bool,
+    drives: &[DriveSpec],
+) -> Option<AdhesionControlDef> {
+    use crate::sim::adhesion::Seeker;
+    let f = |k: &str| format!("controllers.{name}.{k}");
+    let at = c.kind.span();
+    let motors: Vec<&str> = drives
+        .iter()
+        .flat_map(|d| d.motors.iter().map(|m| m.name.as_str()))
+        .collect();
+    let nodes: Vec<&str> = drives
+        .iter()
+        .flat_map(|d| d.nodes.iter().map(|n| n.name.as_str()))
+        .collect();
+    let named = |l: &mut Lower,
+                 s: &Option<crate::scenario::raw::SStr>,
+                 key: &str,
+                 list: &[&str]|
+     -> Option<String> {
+        let Some(s) = s else {
+            l.err(at.clone(), format!("missing `{}`", f(key)), None);
+            return None;
+        };
+        let n = s.get().trim();
+        if list.contains(&n) {
+            return Some(n.to_string());
+        }
+        let help = nearest(n, list.iter().copied(), 2).map(|x| format!("did you mean `{x}`?"));
+        l.err(
+            s.span(),
+            format!("`{}`: no {key} `{n}` in the drives", f(key)),
+            help,
+        );
+        None
+    };
+    let motor = named(l, &c.motor, "motor", &motors);
+    let node = named(l, &c.speed_node, "speed_node", &nodes);
+    let radius = l.required(&c.radius, Expect::LENGTH, &f("radius"), at.clone());
+    let demand = match &c.demand {
+        Some(q) => l.positive(q, Expect::TORQUE, &f("demand"), true).map(Some),
+        None => Some(None),
+    };
+    let min = l.opt_positive(&c.min_slip, Expect::SPEED, &f("min_slip"), 0.05, true);
+    let max = l.opt_positive(&c.max_slip, Expect::SPEED, &f("max_slip"), 3.0, false);
+    let start = l.opt_positive(
+        &c.initial_slip,
+        Expect::SPEED,
+        &f("initial_slip"),
+        0.2,
+        true,
+    );
+    let kp = l.opt_positive(&c.slip_gain_p, GAIN_P, &f("slip_gain_p"), 2000.0, true);
+    let ki = l.opt_positive(&c.slip_gain_i, GAIN_I, &f("slip_gain_i"), 20_000.0, true);
+    let seeker = if peak {
+        let tau = l.opt_positive(
+            &c.observer_time,
+            Expect::TIME,
+            &f("observer_time"),
+            0.01,
+            true,
+        );
+        let step = l.opt_positive(&c.seek_step, Expect::SPEED, &f("seek_step"), 0.05, false);
+        let every = l.opt_positive(&c.seek_period, Expect::TIME, &f("seek_period"), 0.1, false);
+        match (tau, step, every, period) {
+            (Some(tau), Some(step), Some(every), Some(p)) => {
+                let n = (every / p).round();
+                if n < 1.0 || (every / p - n).abs() > 1e-6 * n {
+                    l.err(
+                        c.seek_period.as_ref().map_or(at.clone(), |q| q.0.span()),
+                        format!(
+                            "`{}` must be a whole number of sample periods",
+                            f("seek_period")
+                        ),
+                        None,
+                    );
+                    None
+                } else {
+                    Some(Seeker::Peak {
+                        observer_time_s: tau,
+                        period_samples: n as u64,
+                        step_mps: step,
+                    })
+                }
+            }
+            _ => None,
+        }
+    } else {
+        let amp = l.required(
+            &c.test_amplitude,
+            Expect::TORQUE,
+            &f("test_amplitude"),
+            at.clone(),
+        );
+        let freq = l.opt_positive(
+            &c.test_frequency,
+            Expect::FREQUENCY,
+            &f("test_frequency"),
+            10.0,
+            false,
+        );
+        let tau = l.opt_positive(
+            &c.demodulation_time,
+            Expect::TIME,
+            &f("demodulation_time"),
+            0.2,
+            false,
+        );
+        let k = l.required(
+            &c.desired_gradient,
+            GRADIENT,
+            &f("desired_gradient"),
+            at.clone(),
+        );
+        let rate = l.opt_positive(
+            &c.reference_rate,
+            Expect::ACCELERATION,
+            &f("reference_rate"),
+            0.2,
+            false,
+        );
+        match (amp, freq, tau, k, rate) {
+            (Some(a), Some(fr), Some(tau), Some(k), Some(rate)) => Some(Seeker::Slope {
+                test_amplitude_nm: a,
+                test_frequency_hz: fr,
+                demodulation_time_s: tau,
+                desired_gradient_spm: k,
+                rate_mps2: rate,
+            }),
+            _ => None,
+        }
+    };
+    let sensor = lower_sensor(l, &c.sensor, period, &f);
+    let (motor, speed_node, radius_m, demand_nm, seeker, sensor, sample_period_s) =
+        (motor?, node?, radius?, demand?, seeker?, sensor?, period?);
+    let (min_slip_mps, max_slip_mps, initial_slip_mps) = (min?, max?, start?);
+    if !(min_slip_mps < max_slip_mps && (min_slip_mps..=max_slip_mps).contains(&initial_slip_mps)) {
+        l.err(
+            at,
+            format!(
+                "`{}` must be below `{}`, with `{}` between them",
+                f("min_slip"),
+                f("max_slip"),
+                f("initial_slip")
+            ),
+            None,
+        );
+        return None;
+    }
+    Some(AdhesionControlDef {
+        name: name.to_string(),
+        sample_period_s,
+        motor,
+        speed_node,
+        radius_m,
+        demand_nm,
+        seeker,
+        min_slip_mps,
+        max_slip_mps,
+        initial_slip_mps,
+        gain_p: kp?,
+        gain_i: ki?,
         sensor,
     })
 }
