@@ -30,6 +30,10 @@ pub struct SpectrumArgs {
     /// Draw the spectrum into FILE.png or FILE.svg.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// The spectrum of the signal's time derivative (central differences): an acceleration's
+    /// from a recorded speed.
+    #[arg(long)]
+    derivative: bool,
 }
 
 fn read_columns(path: &Path, signal: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
@@ -62,7 +66,13 @@ fn read_columns(path: &Path, signal: &str) -> Result<(Vec<f64>, Vec<f64>), Strin
 }
 
 pub fn run(a: &SpectrumArgs) -> Result<(), String> {
-    let (t, x) = read_columns(&a.run_dir.join("timeseries.csv"), &a.signal)?;
+    let (t, mut x) = read_columns(&a.run_dir.join("timeseries.csv"), &a.signal)?;
+    let name = if a.derivative {
+        x = locodyn::analysis::spectrum::derivative(&t, &x);
+        format!("d/dt {}", a.signal)
+    } else {
+        a.signal.clone()
+    };
     let time = |s: &Option<String>, default: f64, flag: &str| -> Result<f64, String> {
         match s {
             Some(text) => crate::adhesion::quantity(flag, text, locodyn::units::Expect::TIME),
@@ -81,7 +91,7 @@ pub fn run(a: &SpectrumArgs) -> Result<(), String> {
             .zip(s.amplitudes.iter().copied())
             .collect();
         let series = [crate::plot::Series {
-            name: a.signal.clone(),
+            name: name.clone(),
             points: &pts,
             markers: false,
         }];
@@ -89,7 +99,7 @@ pub fn run(a: &SpectrumArgs) -> Result<(), String> {
             file,
             &format!("Amplitude spectrum, {:.3}-{:.3} s", t0, t1),
             "frequency [Hz]",
-            &format!("amplitude of {}", a.signal),
+            &format!("amplitude of {name}"),
             &series,
             false,
             crate::plot::LegendPosition::UpperRight,
@@ -98,6 +108,7 @@ pub fn run(a: &SpectrumArgs) -> Result<(), String> {
     if a.json {
         let j = json!({
             "signal": a.signal,
+            "derivative": a.derivative,
             "from_s": t0,
             "to_s": t1,
             "frequency_resolution_hz": s.resolution_hz,
@@ -106,8 +117,8 @@ pub fn run(a: &SpectrumArgs) -> Result<(), String> {
         println!("{}", serde_json::to_string_pretty(&j).expect("json"));
     } else {
         println!(
-            "spectrum of {} over {:.4}-{:.4} s (resolution {:.4} Hz)",
-            a.signal, t0, t1, s.resolution_hz
+            "spectrum of {name} over {:.4}-{:.4} s (resolution {:.4} Hz)",
+            t0, t1, s.resolution_hz
         );
         println!("{:>14} {:>16}", "frequency_Hz", "amplitude");
         for p in peaks {

@@ -144,6 +144,24 @@ impl Spectrum {
     }
 }
 
+/// The time derivative of a sampled signal by central differences (one-sided at the ends):
+/// for a tone of frequency f on a grid of step h the amplitude is scaled by sin(2π f h)/(2π f h)
+/// (0.9995 at 24 Hz and h = 1 ms), so an acceleration's spectrum can be taken from a recorded
+/// speed.
+pub fn derivative(t: &[f64], x: &[f64]) -> Vec<f64> {
+    let n = t.len().min(x.len());
+    (0..n)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+            if b == a {
+                0.0
+            } else {
+                (x[b] - x[a]) / (t[b] - t[a])
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,6 +219,26 @@ mod tests {
         assert_eq!(
             amplitude_spectrum(&t2, &x, 0.0, 1.0, 4),
             Err(SpectrumError::NotUniform(500))
+        );
+    }
+
+    /// d/dt of A sin(2π f t) has the amplitude 2π f A: the spectrum of the derivative shows it
+    /// to the central difference's factor sin(2π f h)/(2π f h).
+    #[test]
+    fn the_derivative_of_a_tone_has_its_amplitude_times_omega() {
+        let h = 1e-3;
+        let t: Vec<f64> = (0..4000).map(|k| k as f64 * h).collect();
+        let w = 2.0 * std::f64::consts::PI * 24.0;
+        let x: Vec<f64> = t.iter().map(|t| 0.3 * (w * t).sin()).collect();
+        let d = derivative(&t, &x);
+        let s = amplitude_spectrum(&t, &d, 0.0, 3.999, 8).unwrap();
+        let p = s.peaks(1, 0.01)[0];
+        let expected = 0.3 * w * (w * h).sin() / (w * h);
+        assert!((p.frequency_hz - 24.0).abs() < 0.05, "{}", p.frequency_hz);
+        assert!(
+            (p.amplitude / expected - 1.0).abs() < 1e-3,
+            "{} {expected}",
+            p.amplitude
         );
     }
 }
