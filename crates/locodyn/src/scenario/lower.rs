@@ -2512,6 +2512,22 @@ fn lower_solver(l: &mut Lower, raw: &RawSolver) -> Option<SolverSettings> {
         d.initial_step_s,
         false,
     );
+    let step = l.opt_positive(
+        &raw.step,
+        Expect::TIME,
+        "solver.step",
+        d.fixed_step_s,
+        false,
+    );
+    if let (Some(q), Some(m)) = (&raw.step, method) {
+        if m != SolverMethod::Rk4 {
+            l.err(
+                q.0.span(),
+                "solver.step is the fixed step of method = \"rk4\"; the adaptive methods choose their own",
+                None,
+            );
+        }
+    }
     let max_steps = match &raw.max_steps {
         Some(n) if *n.get() > 0 => Some(*n.get() as usize),
         Some(n) => {
@@ -2550,6 +2566,7 @@ fn lower_solver(l: &mut Lower, raw: &RawSolver) -> Option<SolverSettings> {
         rtol: rtol?,
         atol: atol?,
         initial_step_s: h0?,
+        fixed_step_s: step?,
         max_steps: max_steps?,
         initialisation: init?,
     })

@@ -201,10 +201,14 @@ pub enum SolverMethod {
     Esdirk34,
     /// Tsitouras 5(4), explicit, for non-stiff cases.
     Tsit45,
+    /// The classic fourth-order Runge-Kutta method with fixed steps aligned to the controller
+    /// samples, without error control: for a case whose fastest mode lies in its stability
+    /// region at that step (|λ h| < 2.78), checked against an adaptive method (docs/kernel.md).
+    Rk4,
 }
 
 impl SolverMethod {
-    pub const NAMES: [&'static str; 4] = ["tr_bdf2", "esdirk34", "bdf", "tsit45"];
+    pub const NAMES: [&'static str; 5] = ["tr_bdf2", "esdirk34", "bdf", "tsit45", "rk4"];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -212,6 +216,7 @@ impl SolverMethod {
             SolverMethod::TrBdf2 => "tr_bdf2",
             SolverMethod::Esdirk34 => "esdirk34",
             SolverMethod::Tsit45 => "tsit45",
+            SolverMethod::Rk4 => "rk4",
         }
     }
 
@@ -221,6 +226,7 @@ impl SolverMethod {
             "tr_bdf2" => Some(SolverMethod::TrBdf2),
             "esdirk34" => Some(SolverMethod::Esdirk34),
             "tsit45" => Some(SolverMethod::Tsit45),
+            "rk4" => Some(SolverMethod::Rk4),
             _ => None,
         }
     }
@@ -242,6 +248,8 @@ pub struct SolverSettings {
     /// Absolute tolerance as a fraction of each state's nominal magnitude.
     pub atol: f64,
     pub initial_step_s: f64,
+    /// The largest step of the fixed-step method [s].
+    pub fixed_step_s: f64,
     pub max_steps: usize,
     pub initialisation: Initialisation,
 }
@@ -253,6 +261,7 @@ impl Default for SolverSettings {
             rtol: 1e-6,
             atol: 1e-8,
             initial_step_s: 1e-4,
+            fixed_step_s: 1e-3,
             max_steps: 10_000_000,
             initialisation: Initialisation::Given,
         }

@@ -767,8 +767,11 @@ pub enum RawReference {
 #[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawSolver {
-    /// "tr_bdf2" (default), "esdirk34", "bdf" or "tsit45".
+    /// "tr_bdf2" (default), "esdirk34", "bdf", "tsit45" or "rk4" (fixed steps).
     pub method: Option<SStr>,
+    /// The largest step of "rk4" (default 1 ms); every segment between controller samples and
+    /// breakpoints is cut into equal steps no longer than it.
+    pub step: Option<Q>,
     pub rtol: Option<Q>,
     /// Absolute tolerance as a fraction of each state's nominal magnitude.
     pub atol: Option<Q>,

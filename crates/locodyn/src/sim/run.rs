@@ -8,6 +8,8 @@
 //! BDF falls back to order one, see docs/kernel.md). Stop conditions on distance and speed are
 //! roots of diffsol's event function, located to solver precision.
 
+mod fixed;
+
 use std::cell::{Cell, RefCell};
 use std::time::Instant;
 
@@ -523,6 +525,8 @@ struct Recorder {
     scratch: Vec<f64>,
     /// A derivative evaluation for the signals.
     derivatives: Vec<f64>,
+    /// The controllers' held inputs at the sample (reused: no allocation per sample).
+    inputs: Option<Inputs>,
     interval: f64,
     next_index: u64,
 }
@@ -568,6 +572,7 @@ impl Recorder {
         Ok(Recorder {
             scratch: vec![0.0; all_names.len()],
             derivatives: vec![0.0; states],
+            inputs: None,
             selected,
             series: TimeSeries { names, columns },
             interval,
@@ -580,15 +585,10 @@ impl Recorder {
     }
 
     fn push(&mut self, system: &System, controllers: &Controllers, t: f64, y: &[f64]) {
-        let inputs = controllers.inputs();
+        let inputs = self.inputs.get_or_insert_with(|| controllers.inputs());
+        controllers.update_inputs(inputs);
         let nb = system.signal_count();
-        system.signals(
-            t,
-            y,
-            &inputs,
-            &mut self.scratch[..nb],
-            &mut self.derivatives,
-        );
+        system.signals(t, y, inputs, &mut self.scratch[..nb], &mut self.derivatives);
         controllers.signals(&mut self.scratch[nb..]);
         for (col, &i) in self.series.columns.iter_mut().zip(&self.selected) {
             col.push(self.scratch[i]);
@@ -682,7 +682,9 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
     };
     // Dense LU up to a few dozen states (drives, a locomotive); sparse LU for long trains,
     // whose Jacobian is a chain with a few dense columns.
-    let outcome = if n > SPARSE_FROM_STATES {
+    let outcome = if sc.solver.method == SolverMethod::Rk4 {
+        ctx.drive_fixed(&setup, &mut book, progress)
+    } else if n > SPARSE_FROM_STATES {
         integrate::<FaerSparseMat<f64>, FaerSparseLU<f64>>(&setup, &ctx, &mut book, progress)?
     } else {
         integrate::<NalgebraMat<f64>, NalgebraLU<f64>>(&setup, &ctx, &mut book, progress)?
@@ -829,6 +831,7 @@ where
         SolverMethod::Tsit45 => problem
             .tsit45()
             .map(|mut s| ctx.drive(&mut s, book, progress)),
+        SolverMethod::Rk4 => unreachable!("the fixed-step method does not build a diffsol problem"),
     };
     r.map_err(|e| SetupError(format!("cannot start the solver: {e}")))
 }

@@ -157,6 +157,9 @@ pub struct System {
     rigid_inertia_kg: f64,
     /// Each axle's drive and wheels, for the axle signals.
     axles: Vec<(usize, Vec<usize>)>,
+    /// The signal column of each wheel's force (its slip next, its load after that when the
+    /// drive's loads vary), per drive.
+    wheel_columns: Vec<Vec<usize>>,
     n: usize,
     state_names: Vec<String>,
     nominal: Vec<f64>,
@@ -403,7 +406,8 @@ impl System {
         }
         let rigid_inertia_kg =
             train.effective_mass_kg - networks.iter().map(|n| n.moved_mass_kg()).sum::<f64>();
-        System {
+        let mut system = System {
+            wheel_columns: Vec::new(),
             n: state_names.len(),
             axles: Self::axle_groups(&networks),
             vehicle_inertia_kg,
@@ -420,7 +424,25 @@ impl System {
             electrical,
             state_names,
             nominal,
-        }
+        };
+        let names = system.signal_names();
+        system.wheel_columns = system
+            .networks
+            .iter()
+            .map(|net| {
+                net.wheels
+                    .iter()
+                    .map(|w| {
+                        let name = format!("{}_force_n", w.name);
+                        names
+                            .iter()
+                            .position(|n| *n == name)
+                            .expect("every wheel has a force column")
+                    })
+                    .collect()
+            })
+            .collect();
+        system
     }
 
     pub fn len(&self) -> usize {
@@ -945,6 +967,13 @@ impl System {
     /// The totals over the train at state y: tractive force of units and wheels, resistance,
     /// curve resistance, gravity.
     pub fn forces(&self, t: f64, y: &[f64], inputs: &Inputs) -> TrainForces<f64> {
+        let mut total = self.forces_but_wheels(t, y, inputs);
+        total.traction += self.wheel_totals(t, y).0;
+        total
+    }
+
+    /// [`System::forces`] with the traction of the traction units only.
+    fn forces_but_wheels(&self, t: f64, y: &[f64], inputs: &Inputs) -> TrainForces<f64> {
         let u = self.throttle(t, inputs);
         let mut total = TrainForces {
             traction: 0.0,
@@ -954,14 +983,6 @@ impl System {
         };
         for slot in &self.traction {
             total.traction += self.unit_force(slot, t, y, u, None);
-        }
-        for net in &self.networks {
-            let v = y[self.vehicle_speed_index(net.vehicle)];
-            let site = self.site(t, self.vehicle_front(y, net.vehicle));
-            let moment = self.body_moment(net, y);
-            for k in 0..net.wheels.len() {
-                total.traction += net.wheel_force(k, y, v, site, moment).0;
-            }
         }
         for i in 0..self.train.vehicles.len() {
             let f = self.train.vehicle_forces(
@@ -1177,24 +1198,15 @@ impl System {
         out: &mut [f64],
         scratch: &mut [f64],
     ) {
-        let forces = self.forces(t, y, inputs);
+        // Each wheel's force is evaluated once, into its own column; the totals and the axle
+        // signals are read from there.
+        let mut forces = self.forces_but_wheels(t, y, inputs);
         let x = y[X];
         out[0] = t;
         out[1] = x;
         out[2] = y[V];
-        // The lead vehicle's acceleration: of the whole train when it is rigid, from a
-        // derivative evaluation when its vehicles are coupled.
-        let moving = self.networks.iter().any(|n| !n.masses.is_empty());
-        out[3] = match &self.chain {
-            None if !moving => forces.net() / self.train.effective_mass_kg,
-            _ => {
-                self.rhs(t, y, inputs, scratch);
-                scratch[V]
-            }
-        };
         out[4] = 1000.0 * self.train.track.gradient(x);
         out[5] = self.train.track.curvature(x);
-        out[6] = forces.traction;
         out[7] = forces.resistance;
         out[8] = forces.curve_resistance;
         out[9] = forces.gravity;
@@ -1250,6 +1262,22 @@ impl System {
                 }
             }
         }
+        for (n, net) in self.networks.iter().enumerate() {
+            for w in 0..net.wheels.len() {
+                forces.traction += out[self.wheel_columns[n][w]];
+            }
+        }
+        out[6] = forces.traction;
+        // The lead vehicle's acceleration: of the whole train when it is rigid, from a
+        // derivative evaluation when its vehicles are coupled or its drives have masses.
+        let moving = self.networks.iter().any(|n| !n.masses.is_empty());
+        out[3] = match &self.chain {
+            None if !moving => forces.net() / self.train.effective_mass_kg,
+            _ => {
+                self.rhs(t, y, inputs, scratch);
+                scratch[V]
+            }
+        };
         for (i, sp) in self.supplies.iter().enumerate() {
             let n = sp.supply.state_count();
             let x = &y[sp.state0..sp.state0 + n];
@@ -1270,15 +1298,18 @@ impl System {
         for (n, group) in &self.axles {
             let net = &self.networks[*n];
             let (mut f, mut slip, mut load) = (0.0, 0.0, 0.0);
-            let v = y[self.vehicle_speed_index(net.vehicle)];
-            let site = self.site(t, self.vehicle_front(y, net.vehicle));
-            let moment = self.body_moment(net, y);
+            let varies = Self::loads_vary(net);
             for &i in group {
-                let (fi, si) = net.wheel_force(i, y, v, site, moment);
-                f += fi;
-                slip += si;
-                load += net.wheel_load(i, y, v, site, moment);
+                let c = self.wheel_columns[*n][i];
+                f += out[c];
+                slip += out[c + 1];
+                load += if varies {
+                    out[c + 2]
+                } else {
+                    net.wheels[i].load_n
+                };
             }
+            let v = y[self.vehicle_speed_index(net.vehicle)];
             slip /= group.len() as f64;
             let v = net.axle_speed(group[0], y, v);
             let v_ref = match &net.contact {

@@ -1,0 +1,255 @@
+//! The fixed-step driver (`solver.method = "rk4"`): the classic fourth-order Runge-Kutta
+//! method, every segment between controller samples and breakpoints cut into equal steps no
+//! longer than `solver.step`, so a 1 kHz controller at a 1 ms step costs one step per sample
+//! and nothing to restart. Output between step ends and the stop events come from the cubic
+//! Hermite interpolant of the step (third order, as a dense output). No error control: the
+//! method is for cases whose fastest mode lies in its stability region at that step (docs/kernel.md
+//! says how to check it); a state that leaves it grows without bound and the run stops with the
+//! state named, keeping what it recorded.
+
+use std::time::Instant;
+
+use super::{Book, Failure, Loop, Outcome, Setup, SolverStats, StopReason};
+use crate::sim::system::{V, X};
+
+/// The buffers of one RK4 step (allocated once).
+struct Stages {
+    k1: Vec<f64>,
+    k2: Vec<f64>,
+    k3: Vec<f64>,
+    k4: Vec<f64>,
+    tmp: Vec<f64>,
+    /// f at the step's end, for the interpolant, when it is needed.
+    f1: Vec<f64>,
+    y1: Vec<f64>,
+    dense: Vec<f64>,
+}
+
+/// out = y + a k.
+fn axpy(out: &mut [f64], y: &[f64], a: f64, k: &[f64]) {
+    for ((o, y), k) in out.iter_mut().zip(y).zip(k) {
+        *o = y + a * k;
+    }
+}
+
+/// The cubic Hermite interpolant at fraction s of a step of length h from (y0, f0) to (y1, f1).
+fn hermite(y0: &[f64], f0: &[f64], y1: &[f64], f1: &[f64], h: f64, s: f64, out: &mut [f64]) {
+    let (s2, s3) = (s * s, s * s * s);
+    let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+    let h10 = s3 - 2.0 * s2 + s;
+    let h01 = -2.0 * s3 + 3.0 * s2;
+    let h11 = s3 - s2;
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i];
+    }
+}
+
+impl Loop<'_> {
+    fn eval(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.rhs_count.set(self.rhs_count.get() + 1);
+        self.system.rhs(t, y, &self.inputs.borrow(), dy);
+    }
+
+    /// The stop-event functions (distance, speed) at y, positive before the event.
+    fn events(&self, setup: &Setup, y: &[f64]) -> [f64; 2] {
+        let sc = setup.sc;
+        let v0 = setup.y0[V];
+        [
+            sc.stop
+                .distance_m
+                .map_or(1.0, |d| d - (y[X] - setup.x_start)),
+            sc.stop
+                .speed_mps
+                .map_or(1.0, |s| if v0 <= s { s - y[V] } else { y[V] - s }),
+        ]
+    }
+
+    pub(super) fn drive_fixed(
+        &self,
+        setup: &Setup,
+        book: &mut Book,
+        progress: &mut dyn FnMut(f64),
+    ) -> Outcome {
+        let (controllers, rec, log) = (
+            &mut *book.controllers,
+            &mut *book.recorder,
+            &mut *book.transitions,
+        );
+        let n = self.system.len();
+        let h_max = setup.sc.solver.fixed_step_s;
+        let mut y = setup.y0.to_vec();
+        let mut st = Stages {
+            k1: vec![0.0; n],
+            k2: vec![0.0; n],
+            k3: vec![0.0; n],
+            k4: vec![0.0; n],
+            tmp: vec![0.0; n],
+            f1: vec![0.0; n],
+            y1: vec![0.0; n],
+            dense: vec![0.0; n],
+        };
+        let tol = |t: f64| 1e-9 * t.abs().max(1.0);
+        let (mut t, mut bp_index, mut steps, mut restarts) = (0.0, 0, 0usize, 0usize);
+        let mut last_progress = Instant::now();
+        rec.push(self.system, controllers, 0.0, &y);
+        rec.next_index = 1;
+        let stop = 'outer: loop {
+            while bp_index < self.time_bps.len() && self.time_bps[bp_index] <= t + tol(t) {
+                bp_index += 1;
+            }
+            let t_next = self
+                .time_bps
+                .get(bp_index)
+                .copied()
+                .unwrap_or(f64::INFINITY)
+                .min(controllers.next_sample_time())
+                .min(self.stop_time);
+            let span = t_next - t;
+            let m = ((span / h_max) - 1e-9).ceil().max(1.0) as usize;
+            let h = span / m as f64;
+            let t_seg = t;
+            for j in 0..m {
+                if steps >= setup.sc.solver.max_steps {
+                    break 'outer StopReason::Failure(Failure {
+                        time_s: t,
+                        state: None,
+                        message: format!(
+                            "more than solver.max_steps = {} steps",
+                            setup.sc.solver.max_steps
+                        ),
+                    });
+                }
+                let t0 = t_seg + j as f64 * h;
+                let t1 = if j + 1 == m { t_next } else { t0 + h };
+                self.eval(t0, &y, &mut st.k1);
+                axpy(&mut st.tmp, &y, 0.5 * h, &st.k1);
+                self.eval(t0 + 0.5 * h, &st.tmp, &mut st.k2);
+                axpy(&mut st.tmp, &y, 0.5 * h, &st.k2);
+                self.eval(t0 + 0.5 * h, &st.tmp, &mut st.k3);
+                axpy(&mut st.tmp, &y, h, &st.k3);
+                self.eval(t1, &st.tmp, &mut st.k4);
+                for (i, out) in st.y1.iter_mut().enumerate() {
+                    *out = y[i] + h / 6.0 * (st.k1[i] + 2.0 * (st.k2[i] + st.k3[i]) + st.k4[i]);
+                }
+                steps += 1;
+                if let Some(f) = self.check_finite(&st.y1, t1) {
+                    break 'outer StopReason::Failure(f);
+                }
+                let mut have_f1 = false;
+                // A stop event inside the step: bisection on the interpolant.
+                let (g0, g1) = (self.events(setup, &y), self.events(setup, &st.y1));
+                if let Some(k) = (0..2).find(|&k| g0[k] > 0.0 && g1[k] <= 0.0) {
+                    self.eval(t1, &st.y1, &mut st.f1);
+                    let (mut a, mut b) = (0.0, 1.0);
+                    for _ in 0..60 {
+                        let s = 0.5 * (a + b);
+                        hermite(&y, &st.k1, &st.y1, &st.f1, h, s, &mut st.dense);
+                        if self.events(setup, &st.dense)[k] > 0.0 {
+                            a = s;
+                        } else {
+                            b = s;
+                        }
+                    }
+                    let te = t0 + b * h;
+                    self.record_fixed(rec, controllers, &y, &mut st, h, t0, te);
+                    hermite(&y, &st.k1, &st.y1, &st.f1, h, b, &mut st.dense);
+                    y.copy_from_slice(&st.dense);
+                    t = te;
+                    break 'outer if k == 0 {
+                        StopReason::Distance
+                    } else {
+                        StopReason::Speed
+                    };
+                }
+                // The grid points inside the step (the segment's end is recorded after the
+                // controllers' update there).
+                let limit = if j + 1 == m {
+                    t1 - tol(t1)
+                } else {
+                    t1 + tol(t1)
+                };
+                if rec.next_time() <= limit {
+                    if (rec.next_time() - t1).abs() > tol(t1) || rec.next_time() < t1 - tol(t1) {
+                        self.eval(t1, &st.y1, &mut st.f1);
+                        have_f1 = true;
+                    }
+                    while rec.next_time() <= limit {
+                        let tr = rec.next_time();
+                        if (tr - t1).abs() <= tol(t1) {
+                            rec.push(self.system, controllers, tr, &st.y1);
+                        } else {
+                            if !have_f1 {
+                                self.eval(t1, &st.y1, &mut st.f1);
+                                have_f1 = true;
+                            }
+                            hermite(&y, &st.k1, &st.y1, &st.f1, h, (tr - t0) / h, &mut st.dense);
+                            rec.push(self.system, controllers, tr, &st.dense);
+                        }
+                        rec.next_index += 1;
+                    }
+                }
+                y.copy_from_slice(&st.y1);
+            }
+            t = t_next;
+            if last_progress.elapsed().as_millis() > 100 {
+                progress(t);
+                last_progress = Instant::now();
+            }
+            if t >= self.stop_time - tol(self.stop_time) {
+                break StopReason::Time;
+            }
+            controllers.sample_due(t, &y, log);
+            controllers.update_inputs(&mut self.inputs.borrow_mut());
+            restarts += 1;
+            if (rec.next_time() - t).abs() <= tol(t) {
+                rec.push(self.system, controllers, t, &y);
+                rec.next_index += 1;
+            }
+        };
+        let final_time = match stop {
+            StopReason::Time => self.stop_time,
+            _ => t,
+        };
+        if rec
+            .last_time()
+            .is_none_or(|lt| lt < final_time - tol(final_time))
+            && y.iter().all(|v| v.is_finite())
+        {
+            rec.push(self.system, controllers, final_time, &y);
+        }
+        Outcome {
+            stop,
+            final_time,
+            final_state: y,
+            stats: SolverStats {
+                steps,
+                rejected_steps: 0,
+                rhs_evaluations: 0,
+                jacobian_vector_products: 0,
+                linear_solver_setups: 0,
+                restarts,
+            },
+        }
+    }
+
+    /// Records the grid points of a step up to t_end from its interpolant (f1 already in
+    /// `st.f1`).
+    #[allow(clippy::too_many_arguments)]
+    fn record_fixed(
+        &self,
+        rec: &mut super::Recorder,
+        controllers: &super::Controllers,
+        y0: &[f64],
+        st: &mut Stages,
+        h: f64,
+        t0: f64,
+        t_end: f64,
+    ) {
+        while rec.next_time() <= t_end {
+            let tr = rec.next_time();
+            hermite(y0, &st.k1, &st.y1, &st.f1, h, (tr - t0) / h, &mut st.dense);
+            rec.push(self.system, controllers, tr, &st.dense);
+            rec.next_index += 1;
+        }
+    }
+}

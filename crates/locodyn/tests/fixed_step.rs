@@ -1,0 +1,147 @@
+//! The fixed-step RK4 driver: SD1 at one step per controller sample agrees with the adaptive
+//! TR-BDF2 run; a two-mass oscillation keeps fourth-order accuracy; a distance stop is located
+//! on the step's interpolant; a step outside the stability region stops with the state named
+//! and the record kept.
+
+use locodyn::scenario::{self, Override, Scenario};
+use locodyn::sim::{self, RunResult, StopReason};
+
+fn load(text: &str, set: &[&str]) -> Scenario {
+    let o = set.iter().map(|s| Override::parse(s).unwrap()).collect();
+    match scenario::load("f.toml", text, o) {
+        Ok((s, _)) => s,
+        Err(e) => panic!("{e:?}"),
+    }
+}
+
+fn sd1() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/sd1.toml"
+    ))
+    .unwrap()
+}
+
+fn mean(r: &RunResult, name: &str, from: f64, to: f64) -> f64 {
+    let t = r.series.column("t_s").unwrap();
+    let x = r.series.column(name).unwrap();
+    let v: Vec<f64> = t
+        .iter()
+        .zip(x)
+        .filter(|(t, _)| (from..=to).contains(*t))
+        .map(|(_, x)| *x)
+        .collect();
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+#[test]
+fn sd1_at_one_step_per_sample_agrees_with_the_adaptive_run() {
+    let a = sim::run(&load(&sd1(), &[]), &mut |_| {}).unwrap();
+    let b = sim::run(&load(&sd1(), &["solver.method=\"rk4\""]), &mut |_| {}).unwrap();
+    assert_eq!(b.stop, StopReason::Time);
+    assert_eq!(b.stats.steps, 10_000);
+    let v = |r: &RunResult| *r.series.column("v_mps").unwrap().last().unwrap();
+    assert!((v(&b) / v(&a) - 1.0).abs() < 5e-4, "{} {}", v(&b), v(&a));
+    let (fa, fb) = (
+        mean(&a, "tractive_force_total_n", 4.5, 10.0),
+        mean(&b, "tractive_force_total_n", 4.5, 10.0),
+    );
+    assert!((fb / fa - 1.0).abs() < 1e-3, "{fb} {fa}");
+    let reduce = |r: &RunResult| r.transitions.iter().filter(|t| t.to == "REDUCE").count();
+    assert!(
+        reduce(&a).abs_diff(reduce(&b)) <= 3,
+        "{} {}",
+        reduce(&a),
+        reduce(&b)
+    );
+    assert!(
+        b.ledger.balance_rel_error < 1e-8,
+        "{}",
+        b.ledger.balance_rel_error
+    );
+    assert_eq!(a.series.len(), b.series.len());
+}
+
+const TWO_MASSES: &str = r#"
+[vehicles.a]
+mass = "80 t"
+length = "20 m"
+resistance = { model = "none" }
+traction = { max_force = "100 kN" }
+[vehicles.b]
+mass = "50 t"
+length = "15 m"
+resistance = { model = "none" }
+[couplers.spring]
+stiffness = "2 MN/m"
+[train]
+consist = ["a", "b"]
+coupler = "spring"
+[solver]
+method = "rk4"
+[stop]
+time = "10 s"
+[output]
+interval = "3 ms"
+"#;
+
+/// s(t) = s_eq (1 − cos ω t) (ω = 6.5 rad/s): the global error of RK4 falls 16-fold when the
+/// step is halved; the record between step ends comes from the cubic interpolant.
+#[test]
+fn two_masses_keep_fourth_order_accuracy() {
+    let (m1, m2, k, f): (f64, f64, f64, f64) = (80e3, 50e3, 2e6, 100e3);
+    let s_eq = f * m2 / (k * (m1 + m2));
+    let w = (k * (m1 + m2) / (m1 * m2)).sqrt();
+    let error = |h: &str| {
+        let r = sim::run(
+            &load(TWO_MASSES, &[&format!("solver.step={h}")]),
+            &mut |_| {},
+        )
+        .unwrap();
+        let (t, s) = (
+            r.series.column("t_s").unwrap(),
+            r.series.column("coupler1_stroke_m").unwrap(),
+        );
+        let end = (s.last().unwrap() - s_eq * (1.0 - (w * t.last().unwrap()).cos())).abs();
+        let dense = t
+            .iter()
+            .zip(s)
+            .map(|(t, s)| (s - s_eq * (1.0 - (w * t).cos())).abs())
+            .fold(0.0, f64::max);
+        (end, dense)
+    };
+    let (e1, d1) = error("20 ms");
+    let (e2, _) = error("10 ms");
+    assert!(e1 / e2 > 12.0 && e1 / e2 < 20.0, "{e1} {e2}");
+    assert!(d1 < 1e-3 * s_eq, "{d1}");
+}
+
+#[test]
+fn a_distance_stop_is_located_on_the_interpolant() {
+    let text = TWO_MASSES.replace("time = \"10 s\"", "time = \"60 s\"\ndistance = \"20 m\"");
+    let r = sim::run(&load(&text, &["solver.step=50 ms"]), &mut |_| {}).unwrap();
+    assert_eq!(r.stop, StopReason::Distance);
+    let x = r.final_state[0];
+    assert!((x - 20.0).abs() < 1e-9, "{x}");
+}
+
+/// SD1 at a 20 ms step: the 169 Hz mode is far outside RK4's region; the run stops with the
+/// state named and the samples before it kept.
+#[test]
+fn a_step_outside_the_stability_region_stops_and_keeps_the_record() {
+    let sc = load(
+        &sd1(),
+        &[
+            "solver.method=\"rk4\"",
+            "solver.step=20 ms",
+            "controllers.wsc.sample_period=20 ms",
+            "controllers.wsc.hold_time=100 ms",
+        ],
+    );
+    let r = sim::run(&sc, &mut |_| {}).unwrap();
+    match &r.stop {
+        StopReason::Failure(f) => assert!(f.state.is_some(), "{f}"),
+        other => panic!("{other:?}"),
+    }
+    assert!(r.series.len() > 1);
+}
