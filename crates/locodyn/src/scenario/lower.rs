@@ -2169,9 +2169,10 @@ fn lower_controllers(
             ("hold_time", c.hold_time.is_some()),
             ("recovery_rates", c.recovery_rates.is_some()),
         ];
-        let vehicle_keys: [(&str, bool); 7] = [
+        let vehicle_keys: [(&str, bool); 8] = [
             ("force", c.force.is_some()),
             ("max_force", c.max_force.is_some()),
+            ("position_force", c.position_force.is_some()),
             ("taper", c.taper.is_some()),
             ("axles", c.axles.is_some()),
             ("limit_below", c.limit_below.is_some()),
@@ -2206,7 +2207,7 @@ fn lower_controllers(
                 &slip_keys[3..4],
                 &slip_keys[5..],
                 &speed_keys,
-                &vehicle_keys[..5],
+                &vehicle_keys[..6],
                 &peak_keys,
             ]
             .concat(),
@@ -2214,7 +2215,7 @@ fn lower_controllers(
                 &slip_keys[3..4],
                 &slip_keys[5..],
                 &speed_keys,
-                &vehicle_keys[..5],
+                &vehicle_keys[..6],
                 &slope_keys,
             ]
             .concat(),

@@ -143,6 +143,7 @@ pub struct VehicleControlDef {
     pub sample_period_s: f64,
     pub force: Schedule,
     pub max_force: Vec<(f64, f64)>,
+    pub position_force: Vec<(f64, f64)>,
     pub target: Option<(f64, f64)>,
     pub axles: Vec<VehicleAxleDef>,
     pub limit_below_mps: f64,

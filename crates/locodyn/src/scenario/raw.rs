@@ -704,6 +704,8 @@ pub struct RawController {
     pub force: Option<Sp<Vec<RawSchedulePoint>>>,
     /// `vehicle`: the tractive-effort cap [[speed, force], ...].
     pub max_force: Option<Sp<Vec<[Q; 2]>>>,
+    /// `vehicle`: a cap over the front's position on the line [[position, force], ...].
+    pub position_force: Option<Sp<Vec<[Q; 2]>>>,
     /// `vehicle`: with `target_speed`, the width below it over which the demand falls to 0
     /// (default 2 km/h).
     pub taper: Option<Q>,

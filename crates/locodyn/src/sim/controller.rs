@@ -525,6 +525,9 @@ pub struct VehicleControlSpec {
     pub force: Schedule,
     /// The tractive-effort cap over speed, (speed m/s, force N), linear between points.
     pub max_force: Vec<(f64, f64)>,
+    /// The cap over the front's position on the line, (position m, force N), linear between
+    /// points (a section to run through at reduced traction).
+    pub position_force: Vec<(f64, f64)>,
     /// Target speed and taper width [m/s]: the demand falls linearly to zero over the taper
     /// below the target.
     pub target: Option<(f64, f64)>,
@@ -589,6 +592,12 @@ impl VehicleControl {
         let mut f = sp.force.value(t).max(0.0);
         if !sp.max_force.is_empty() {
             f = f.min(crate::interp::linear(&sp.max_force, v.abs()));
+        }
+        if !sp.position_force.is_empty() {
+            f = f.min(crate::interp::linear(
+                &sp.position_force,
+                y[super::system::X],
+            ));
         }
         if let Some((target, taper)) = sp.target {
             f *= ((target - v) / taper).clamp(0.0, 1.0);
@@ -789,6 +798,7 @@ mod vehicle_tests {
                 points: vec![(0.0, 0.0), (1.0, 0.0), (1.0, 100e3)],
             },
             max_force: vec![(0.0, 80e3), (10.0, 80e3), (20.0, 40e3)],
+            position_force: vec![(100.0, 1e9), (110.0, 10e3)],
             target: Some((30.0, 2.0)),
             axles: vec![axle(0, 1.0), axle(1, 3.0)],
             limit_below_mps: 6.0 / 3.6,
@@ -816,6 +826,9 @@ mod vehicle_tests {
         assert!((c.force_n() - 60e3).abs() < 1e-9);
         c.sample(1.02, &[0.0, 29.0, 58.0, 58.0], &mut log);
         assert!((c.force_n() - 20e3).abs() < 1e-9);
+        // Past 110 m on the line the position cap holds it to 10 kN.
+        c.sample(1.03, &[120.0, 5.0, 10.0, 10.0], &mut log);
+        assert!((c.force_n() - 10e3).abs() < 1e-9);
         assert_eq!(
             log.iter().map(|t| (t.from, t.to)).collect::<Vec<_>>(),
             [("IDLE", "TRACTION")]

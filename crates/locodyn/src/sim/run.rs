@@ -234,6 +234,7 @@ impl Controllers {
                         sample_period_s: d.sample_period_s,
                         force: d.force.clone(),
                         max_force: d.max_force.clone(),
+                        position_force: d.position_force.clone(),
                         target: d.target,
                         axles,
                         limit_below_mps: d.limit_below_mps,

@@ -102,6 +102,39 @@ pub(super) fn lower_schedule(
     ok.then_some(Schedule { points: out })
 }
 
+/// A cap table [[x, force], ...] with rising x in `x_unit`.
+fn table(
+    l: &mut Lower,
+    raw: &Option<Sp<Vec<[crate::scenario::raw::Q; 2]>>>,
+    field: &str,
+    x_unit: Expect,
+    ok: &mut bool,
+) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let Some(points) = raw else {
+        return out;
+    };
+    for (i, [x, q]) in points.get().iter().enumerate() {
+        let x = l.q(x, x_unit, &format!("{field}[{i}][0]"));
+        let q = l.positive(q, Expect::FORCE, &format!("{field}[{i}][1]"), true);
+        match (x, q) {
+            (Some(x), Some(q)) => {
+                if out.last().is_some_and(|p| p.0 >= x) {
+                    l.err(
+                        points.span(),
+                        format!("`{field}`: the first column must rise"),
+                        None,
+                    );
+                    *ok = false;
+                }
+                out.push((x, q));
+            }
+            _ => *ok = false,
+        }
+    }
+    out
+}
+
 /// `type = "vehicle"`.
 pub(super) fn lower_vehicle_control(
     l: &mut Lower,
@@ -126,28 +159,15 @@ pub(super) fn lower_vehicle_control(
             None
         }
     };
-    let mut max_force = Vec::new();
     let mut ok = true;
-    if let Some(points) = &c.max_force {
-        for (i, [v, q]) in points.get().iter().enumerate() {
-            let v = l.positive(v, Expect::SPEED, &f(&format!("max_force[{i}][0]")), true);
-            let q = l.positive(q, Expect::FORCE, &f(&format!("max_force[{i}][1]")), true);
-            match (v, q) {
-                (Some(v), Some(q)) => {
-                    if max_force.last().is_some_and(|p: &(f64, f64)| p.0 >= v) {
-                        l.err(
-                            points.span(),
-                            format!("`{}`: the speeds must rise", f("max_force")),
-                            None,
-                        );
-                        ok = false;
-                    }
-                    max_force.push((v, q));
-                }
-                _ => ok = false,
-            }
-        }
-    }
+    let max_force = table(l, &c.max_force, &f("max_force"), Expect::SPEED, &mut ok);
+    let position_force = table(
+        l,
+        &c.position_force,
+        &f("position_force"),
+        Expect::LENGTH,
+        &mut ok,
+    );
     let target = match &c.target_speed {
         None => Some(None),
         Some(q) => {
@@ -258,6 +278,7 @@ pub(super) fn lower_vehicle_control(
         sample_period_s,
         force,
         max_force,
+        position_force,
         target,
         axles,
         limit_below_mps: below,
