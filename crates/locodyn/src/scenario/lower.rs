@@ -2656,6 +2656,21 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
             })
             .collect()
     });
+    let speeds: Option<Vec<f64>> = match &raw.output.speeds {
+        None => Some(Vec::new()),
+        Some(list) => list
+            .iter()
+            .enumerate()
+            .map(|(i, q)| l.positive(q, Expect::SPEED, &format!("output.speeds[{i}]"), false))
+            .collect(),
+    };
+    let episode = l.opt_positive(
+        &raw.output.slip_episode_threshold,
+        Expect::SPEED,
+        "output.slip_episode_threshold",
+        0.5,
+        false,
+    );
     if let (Some(t), Some(dt)) = (stop_time, interval) {
         if t / dt > 5e7 {
             l.err(
@@ -2696,6 +2711,8 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
         output: OutputSettings {
             interval_s: interval?,
             signals,
+            speeds_mps: speeds?,
+            slip_episode_threshold_mps: episode?,
         },
     })
 }

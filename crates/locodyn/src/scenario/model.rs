@@ -284,6 +284,10 @@ pub struct OutputSettings {
     pub interval_s: f64,
     /// The signals to record; `None` records every signal.
     pub signals: Option<Vec<Located<String>>>,
+    /// The speeds whose time and distance to reach summary.json reports [m/s].
+    pub speeds_mps: Vec<f64>,
+    /// An axle slipping faster than this is in a stick-slip episode [m/s].
+    pub slip_episode_threshold_mps: f64,
 }
 
 /// A drive network as the scenario describes it.

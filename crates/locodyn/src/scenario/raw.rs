@@ -802,6 +802,11 @@ pub struct RawOutput {
     pub interval: Option<Q>,
     /// Signals to record (default: all).
     pub signals: Option<Vec<SStr>>,
+    /// Speeds whose time and distance from the start summary.json reports, e.g. ["20 km/h"].
+    pub speeds: Option<Vec<Q>>,
+    /// The slip velocity above which an axle is counted as slipping, for the stick-slip
+    /// episodes (default 0.5 m/s).
+    pub slip_episode_threshold: Option<Q>,
 }
 
 /// A locodyn scenario.

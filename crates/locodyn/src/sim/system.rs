@@ -822,6 +822,11 @@ impl System {
         matches!(pm.motor.model, crate::motor::MotorModel::Induction(_))
     }
 
+    /// Each axle's drive (index) and wheels, in the order of the `axle<k>_` signals.
+    pub fn axles(&self) -> &[(usize, Vec<usize>)] {
+        &self.axles
+    }
+
     /// The axles (wheelsets) of the drives, numbered from 1 in the drives' order: in a drive
     /// with wheelset masses each mass with wheels is one, in the mass order (wheels on the body
     /// make one more); in a drive without masses its wheels are one axle.
