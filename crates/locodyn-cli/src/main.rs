@@ -605,6 +605,18 @@ fn cmd_run(path: Option<&Path>, out: Option<PathBuf>, set: &[String], quiet: boo
     let summary = locodyn::summary::summary(&sc, &result);
     let written = write_outputs(&out, &summary, &result);
     print_summary(&sc, &result, &out);
+    // The design checks' warnings, with their numbers (also in summary.json).
+    for c in summary["design_checks"].as_array().into_iter().flatten() {
+        if c["status"] == "warning" {
+            for m in c["messages"].as_array().into_iter().flatten() {
+                eprintln!(
+                    "warning: {}: {}",
+                    c["check"].as_str().unwrap_or(""),
+                    m.as_str().unwrap_or("")
+                );
+            }
+        }
+    }
     if let Err(e) = written {
         eprintln!("error: cannot write the results: {e}");
         return ExitCode::from(1);

@@ -29,22 +29,8 @@ pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
         .map(|c| c.iter().copied().fold(f64::NEG_INFINITY, f64::max));
     let couplers = coupler_extremes(r);
     let m = crate::analysis::metrics::metrics(sc, r);
-    json!({
-        "average_starting_acceleration_mps2": m.average_starting_acceleration_mps2,
-        "adhesion_utilisation": {
-            "mean": m.adhesion_utilisation_mean,
-            "per_axle": m.adhesion_utilisation_per_axle,
-        },
-        "max_slip_velocity_mps": m.max_slip_velocity_mps,
-        "time_to_speed_s": m.speeds.iter().map(|s| json!({"speed_mps": s.speed_mps, "time_s": s.time_s})).collect::<Vec<_>>(),
-        "distance_to_speed_m": m.speeds.iter().map(|s| json!({"speed_mps": s.speed_mps, "distance_m": s.distance_m})).collect::<Vec<_>>(),
-        "tractive_force_rms_n": m.tractive_force_rms_n,
-        "stick_slip_episodes": {
-            "total": m.stick_slip_episodes,
-            "per_axle": m.stick_slip_episodes_per_axle,
-            "threshold_mps": sc.output.slip_episode_threshold_mps,
-        },
-        "controller_cycle_frequency_hz": m.controller_cycle_frequency_hz.iter().map(|(name, f)| (name.clone(), json!(f))).collect::<serde_json::Map<_, _>>(),
+    let checks = crate::analysis::checks::design_checks(sc, r, &m);
+    let mut v = json!({
         "locodyn_version": crate::VERSION,
         "couplers": couplers,
         "scenario": sc.name,
@@ -108,7 +94,34 @@ pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
         "controller_states": r.controller_states.iter()
             .map(|(n, s)| (n.clone(), json!(s)))
             .collect::<serde_json::Map<String, Value>>(),
-    })
+    });
+    // The metrics and checks (docs/analysis.md), in a second object for the macro's depth.
+    let extra = json!({
+        "design_checks": checks.iter().map(|c| json!({
+            "check": c.name,
+            "status": c.status.name(),
+            "messages": c.messages,
+        })).collect::<Vec<_>>(),
+        "average_starting_acceleration_mps2": m.average_starting_acceleration_mps2,
+        "adhesion_utilisation": {
+            "mean": m.adhesion_utilisation_mean,
+            "per_axle": m.adhesion_utilisation_per_axle,
+        },
+        "max_slip_velocity_mps": m.max_slip_velocity_mps,
+        "time_to_speed_s": m.speeds.iter().map(|s| json!({"speed_mps": s.speed_mps, "time_s": s.time_s})).collect::<Vec<_>>(),
+        "distance_to_speed_m": m.speeds.iter().map(|s| json!({"speed_mps": s.speed_mps, "distance_m": s.distance_m})).collect::<Vec<_>>(),
+        "tractive_force_rms_n": m.tractive_force_rms_n,
+        "stick_slip_episodes": {
+            "total": m.stick_slip_episodes,
+            "per_axle": m.stick_slip_episodes_per_axle,
+            "threshold_mps": sc.output.slip_episode_threshold_mps,
+        },
+        "controller_cycle_frequency_hz": m.controller_cycle_frequency_hz.iter().map(|(name, f)| (name.clone(), json!(f))).collect::<serde_json::Map<_, _>>(),
+    });
+    if let (Some(o), Value::Object(e)) = (v.as_object_mut(), extra) {
+        o.extend(e);
+    }
+    v
 }
 
 /// The largest draft and buff forces over the recorded couplers: value, time, which coupler

@@ -163,6 +163,7 @@ expect_consts! {
     MAGNETIC_FLUX = Dim::new(2, 1, -2, -1, 0), "Wb", "magnetic flux";
     CAPACITANCE = Dim::new(-2, -1, 4, 2, 0), "F", "capacitance";
     TORQUE_RATE = Dim::new(2, 1, -3, 0, 0), "N*m/s", "torque rate";
+    PRESSURE = Dim::new(-1, 1, -2, 0, 0), "Pa", "pressure";
 }
 
 impl Expect {

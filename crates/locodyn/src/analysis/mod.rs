@@ -1,5 +1,6 @@
 //! Analyses on top of the models: static traction curves and hauling capacity.
 
+pub mod checks;
 pub mod curve;
 pub mod metrics;
 pub mod modes;

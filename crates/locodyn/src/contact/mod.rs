@@ -117,6 +117,21 @@ impl ContactLaw {
         }
     }
 
+    /// The Hertz peak pressure p0 = 3Q/(2π a b) at wheel load Q [Pa]: with the Hertz
+    /// geometry its patch at Q, else the law's fixed semi-axes; None for a tabulated curve.
+    pub fn peak_pressure_pa(&self, wheel_load_n: f64) -> Option<f64> {
+        match self {
+            ContactLaw::Polach { hertz: Some(h), .. } => {
+                Some(h.patch(wheel_load_n).peak_pressure_pa)
+            }
+            ContactLaw::Polach { model, .. } => Some(
+                3.0 * wheel_load_n
+                    / (2.0 * std::f64::consts::PI * model.patch.a_m * model.patch.b_m),
+            ),
+            ContactLaw::Curve(_) => None,
+        }
+    }
+
     /// The largest F/Q the law gives at speed v and wheel load Q (for an adhesion limit).
     pub fn peak_force_over_load(&self, wheel_load_n: f64, speed_mps: f64) -> f64 {
         match self {

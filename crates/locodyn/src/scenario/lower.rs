@@ -2573,6 +2573,66 @@ fn lower_solver(l: &mut Lower, raw: &RawSolver) -> Option<SolverSettings> {
     })
 }
 
+fn lower_checks(l: &mut Lower, raw: &RawChecks) -> Option<ChecksSettings> {
+    let d = ChecksSettings::default();
+    let tol = l.opt_positive(
+        &raw.matching_tolerance,
+        Expect::RATIO,
+        "checks.matching_tolerance",
+        d.matching_tolerance,
+        false,
+    );
+    let band = match &raw.corrugation_band {
+        None => Some(d.corrugation_band_m),
+        Some(list) => {
+            let v: Option<Vec<f64>> = list
+                .get()
+                .iter()
+                .enumerate()
+                .map(|(i, q)| {
+                    l.positive(
+                        q,
+                        Expect::LENGTH,
+                        &format!("checks.corrugation_band[{i}]"),
+                        false,
+                    )
+                })
+                .collect();
+            match v.as_deref() {
+                Some([a, b]) if a < b => Some((*a, *b)),
+                Some(_) => {
+                    l.err(
+                        list.span(),
+                        "checks.corrugation_band takes two rising wavelengths, e.g. [\"25 mm\", \"80 mm\"]",
+                        None,
+                    );
+                    None
+                }
+                None => None,
+            }
+        }
+    };
+    let pressure = match &raw.max_contact_pressure {
+        None => Some(None),
+        Some(q) => l
+            .positive(q, Expect::PRESSURE, "checks.max_contact_pressure", false)
+            .map(Some),
+    };
+    let unbalance = l.opt_positive(
+        &raw.max_unbalance,
+        Expect::RATIO,
+        "checks.max_unbalance",
+        d.max_unbalance,
+        true,
+    );
+    Some(ChecksSettings {
+        matching_tolerance: tol?,
+        corrugation_band_m: band?,
+        max_contact_pressure_pa: pressure?,
+        max_unbalance: unbalance?,
+    })
+}
+
 /// Lowers a deserialised scenario.
 pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
     let g = match &raw.constants.g {
@@ -2682,7 +2742,9 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
             );
         }
     }
+    let checks = lower_checks(l, &raw.checks);
     Some(Scenario {
+        checks: checks?,
         name: raw
             .scenario
             .name

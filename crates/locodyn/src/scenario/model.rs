@@ -290,6 +290,30 @@ pub struct OutputSettings {
     pub slip_episode_threshold_mps: f64,
 }
 
+/// The thresholds of the design checks (docs/analysis.md, "Design checks").
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChecksSettings {
+    /// A controller harmonic this close to a drive mode, relatively, is a bad matching.
+    pub matching_tolerance: f64,
+    /// The corrugation wavelengths [m] (seed 001: 25-80 mm).
+    pub corrugation_band_m: (f64, f64),
+    /// The Hertz peak pressure limit [Pa], if the user sets one.
+    pub max_contact_pressure_pa: Option<f64>,
+    /// The largest coupling unbalance as a share of the static wheel load (seed 001: 0.005).
+    pub max_unbalance: f64,
+}
+
+impl Default for ChecksSettings {
+    fn default() -> Self {
+        ChecksSettings {
+            matching_tolerance: 0.1,
+            corrugation_band_m: (0.025, 0.080),
+            max_contact_pressure_pa: None,
+            max_unbalance: 0.005,
+        }
+    }
+}
+
 /// A drive network as the scenario describes it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DriveSpec {
@@ -338,4 +362,5 @@ pub struct Scenario {
     pub solver: SolverSettings,
     pub stop: StopConditions,
     pub output: OutputSettings,
+    pub checks: ChecksSettings,
 }

@@ -809,6 +809,18 @@ pub struct RawOutput {
     pub slip_episode_threshold: Option<Q>,
 }
 
+/// Thresholds of the design checks: `matching_tolerance` (default 0.1), `corrugation_band`
+/// (default ["25 mm", "80 mm"]), `max_contact_pressure` (no default: the pressure check is
+/// skipped without it), `max_unbalance` (default 0.5 %).
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawChecks {
+    pub matching_tolerance: Option<Q>,
+    pub corrugation_band: Option<Sp<Vec<Q>>>,
+    pub max_contact_pressure: Option<Q>,
+    pub max_unbalance: Option<Q>,
+}
+
 /// A locodyn scenario.
 #[derive(Clone, Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -854,6 +866,8 @@ pub struct RawScenario {
     pub stop: RawStop,
     #[serde(default)]
     pub output: RawOutput,
+    #[serde(default)]
+    pub checks: RawChecks,
 }
 
 /// The JSON Schema of the scenario format.

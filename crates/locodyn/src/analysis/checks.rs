@@ -1,0 +1,352 @@
+//! Design checks of a run (docs/analysis.md, "Design checks"): controller-drive matching (seed
+//! 002: a slip controller cycling at a drive's natural frequency, or at a third or half of it),
+//! rail corrugation risk (seed 001: a drive's torsional or vertical mode whose wavelength v/f
+//! at the speeds of the run falls in the corrugation band), the Hertz peak pressure against a
+//! limit, and the coupling unbalance of seed-001 eq. 3. Each check passes, warns with its numbers
+//! or is skipped with the reason.
+
+use super::metrics::Metrics;
+use super::modes;
+use crate::scenario::{ChecksSettings, Scenario};
+use crate::sim::{RunResult, System};
+
+/// The outcome of one check.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Status {
+    Passed,
+    Warning,
+    Skipped,
+}
+
+impl Status {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::Passed => "passed",
+            Status::Warning => "warning",
+            Status::Skipped => "skipped",
+        }
+    }
+}
+
+/// One check with what it found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Check {
+    pub name: &'static str,
+    pub status: Status,
+    /// One line per finding (warnings), or why it passed or was skipped.
+    pub messages: Vec<String>,
+}
+
+/// Linearising a system larger than this for its modes is left out of the checks.
+const MAX_MODAL_STATES: usize = 400;
+
+/// The drive's oscillatory modes at the run's initial state (frequency, dominant states).
+fn drive_modes(system: &System, r: &RunResult) -> Result<Vec<(f64, Vec<String>)>, String> {
+    if system.networks.is_empty() {
+        return Err("no drives".into());
+    }
+    if system.len() > MAX_MODAL_STATES {
+        return Err(format!(
+            "{} states: the modal analysis of the checks stops at {MAX_MODAL_STATES}",
+            system.len()
+        ));
+    }
+    let m = modes::modes(system, &r.initial_state, &system.default_inputs());
+    let drive_state = |name: &str| {
+        system.networks.iter().any(|n| {
+            n.nodes
+                .iter()
+                .any(|x| name == format!("{}_omega_radps", x.name))
+                || n.springs
+                    .iter()
+                    .any(|x| name == format!("{}_twist_rad", x.name))
+                || n.masses
+                    .iter()
+                    .any(|x| name == format!("{}_speed_mps", x.name))
+                || n.links
+                    .iter()
+                    .any(|x| name == format!("{}_deflection_m", x.name))
+                || n.wheels
+                    .iter()
+                    .any(|x| name.starts_with(&format!("{}_", x.name)))
+        })
+    };
+    Ok(m.modes
+        .into_iter()
+        .filter(|x| x.dominant.first().is_some_and(|d| drive_state(d)))
+        .map(|x| (x.frequency_hz, x.dominant))
+        .collect())
+}
+
+/// Runs every check on run `r` of `sc` with its metrics.
+pub fn design_checks(sc: &Scenario, r: &RunResult, metrics: &Metrics) -> Vec<Check> {
+    let system = System::new(sc);
+    let c = &sc.checks;
+    let modes = drive_modes(&system, r);
+    let mut out = Vec::new();
+    out.push(matching(c, &modes, metrics));
+    out.push(match r.series.column("v_mps") {
+        Some(v) => corrugation(
+            c,
+            &modes,
+            v.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &x| {
+                (a.min(x.abs()), b.max(x.abs()))
+            }),
+        ),
+        None => skipped("rail_corrugation_risk", "v_mps was not recorded".into()),
+    });
+    out.push(pressure(sc, &system, r));
+    out.push(unbalance(c, &system));
+    out
+}
+
+fn skipped(name: &'static str, why: String) -> Check {
+    Check {
+        name,
+        status: Status::Skipped,
+        messages: vec![why],
+    }
+}
+
+fn verdict(name: &'static str, findings: Vec<String>, passed: String) -> Check {
+    if findings.is_empty() {
+        Check {
+            name,
+            status: Status::Passed,
+            messages: vec![passed],
+        }
+    } else {
+        Check {
+            name,
+            status: Status::Warning,
+            messages: findings,
+        }
+    }
+}
+
+/// A slip controller's cycle frequency f_c, 2 f_c or 3 f_c within the tolerance of a drive mode.
+fn matching(
+    c: &ChecksSettings,
+    modes: &Result<Vec<(f64, Vec<String>)>, String>,
+    m: &Metrics,
+) -> Check {
+    const NAME: &str = "controller_drive_matching";
+    let modes = match modes {
+        Ok(x) => x,
+        Err(e) => return skipped(NAME, e.clone()),
+    };
+    let cycling: Vec<(&String, f64)> = m
+        .controller_cycle_frequency_hz
+        .iter()
+        .filter_map(|(n, f)| f.map(|f| (n, f)))
+        .collect();
+    if cycling.is_empty() {
+        return skipped(NAME, "no slip controller cycled".into());
+    }
+    let mut findings = Vec::new();
+    for (name, fc) in &cycling {
+        for h in 1..=3 {
+            let f = h as f64 * fc;
+            for (fm, dominant) in modes {
+                if ((f - fm) / fm).abs() <= c.matching_tolerance {
+                    findings.push(format!(
+                        "controller `{name}` cycles at {fc:.2} Hz; {} {f:.2} Hz lies within {:.0} % of the drive mode at {fm:.2} Hz ({})",
+                        ["its cycle", "its 2nd harmonic", "its 3rd harmonic"][h - 1],
+                        100.0 * c.matching_tolerance,
+                        dominant.join(", ")
+                    ));
+                }
+            }
+        }
+    }
+    verdict(
+        NAME,
+        findings,
+        format!(
+            "{} cycling controller(s), no harmonic up to the 3rd within {:.0} % of {} drive mode(s)",
+            cycling.len(),
+            100.0 * c.matching_tolerance,
+            modes.len()
+        ),
+    )
+}
+
+/// A drive mode f whose wavelength v/f lies in the band at a speed the run went through.
+fn corrugation(
+    c: &ChecksSettings,
+    modes: &Result<Vec<(f64, Vec<String>)>, String>,
+    (v_lo, v_hi): (f64, f64),
+) -> Check {
+    const NAME: &str = "rail_corrugation_risk";
+    let modes = match modes {
+        Ok(x) => x,
+        Err(e) => return skipped(NAME, e.clone()),
+    };
+    let (w_lo, w_hi) = c.corrugation_band_m;
+    let mut findings = Vec::new();
+    for (f, dominant) in modes {
+        // λ = v/f in [w_lo, w_hi] for v in [w_lo f, w_hi f].
+        let (a, b) = ((w_lo * f).max(v_lo), (w_hi * f).min(v_hi));
+        if a <= b {
+            findings.push(format!(
+                "the drive mode at {f:.2} Hz ({}) has wavelengths {:.0}-{:.0} mm between {:.1} and {:.1} km/h, inside the corrugation band {:.0}-{:.0} mm",
+                dominant.join(", "),
+                1e3 * a / f,
+                1e3 * b / f,
+                3.6 * a,
+                3.6 * b,
+                1e3 * w_lo,
+                1e3 * w_hi
+            ));
+        }
+    }
+    verdict(
+        NAME,
+        findings,
+        format!(
+            "no drive mode's wavelength in {:.0}-{:.0} mm at {:.1}-{:.1} km/h",
+            1e3 * w_lo,
+            1e3 * w_hi,
+            3.6 * v_lo,
+            3.6 * v_hi
+        ),
+    )
+}
+
+/// The largest Hertz peak pressure over the wheels, at their largest recorded load.
+fn pressure(sc: &Scenario, system: &System, r: &RunResult) -> Check {
+    const NAME: &str = "contact_pressure";
+    let Some(limit) = sc.checks.max_contact_pressure_pa else {
+        return skipped(NAME, "no [checks] max_contact_pressure".into());
+    };
+    let Some(law) = &sc.contact else {
+        return skipped(NAME, "no [contact]".into());
+    };
+    let mut worst: Option<(f64, String)> = None;
+    for net in &system.networks {
+        for w in &net.wheels {
+            let q = r
+                .series
+                .column(&format!("{}_load_n", w.name))
+                .map_or(w.load_n, |c| c.iter().copied().fold(w.load_n, f64::max));
+            if let Some(p) = law.peak_pressure_pa(q) {
+                if worst.as_ref().is_none_or(|(x, _)| p > *x) {
+                    worst = Some((p, w.name.clone()));
+                }
+            }
+        }
+    }
+    match worst {
+        None => skipped(NAME, "the contact law has no contact patch".into()),
+        Some((p, wheel)) if p > limit => Check {
+            name: NAME,
+            status: Status::Warning,
+            messages: vec![format!(
+                "wheel `{wheel}` reaches a Hertz peak pressure of {:.0} MPa, above the limit of {:.0} MPa",
+                p / 1e6,
+                limit / 1e6
+            )],
+        },
+        Some((p, wheel)) => Check {
+            name: NAME,
+            status: Status::Passed,
+            messages: vec![format!(
+                "largest Hertz peak pressure {:.0} MPa (wheel `{wheel}`), limit {:.0} MPa",
+                p / 1e6,
+                limit / 1e6
+            )],
+        },
+    }
+}
+
+/// A wheel whose coupling unbalance exceeds the share of seed-001 eq. 3.
+fn unbalance(c: &ChecksSettings, system: &System) -> Check {
+    const NAME: &str = "coupling_unbalance";
+    let wheels: Vec<_> = system
+        .networks
+        .iter()
+        .flat_map(|n| n.wheels.iter())
+        .filter(|w| w.unbalance > 0.0)
+        .collect();
+    if wheels.is_empty() {
+        return skipped(NAME, "no wheel with an unbalance".into());
+    }
+    let findings = wheels
+        .iter()
+        .filter(|w| w.unbalance > c.max_unbalance)
+        .map(|w| {
+            format!(
+                "wheel `{}`: unbalanced force {:.2} % of the static wheel load ({:.0} N), above {:.2} % (seed 001, eq. 3)",
+                w.name,
+                100.0 * w.unbalance,
+                w.unbalance * w.load_n,
+                100.0 * c.max_unbalance
+            )
+        })
+        .collect();
+    verdict(
+        NAME,
+        findings,
+        format!(
+            "{} wheel(s) with unbalance, none above {:.2} % of the static load",
+            wheels.len(),
+            100.0 * c.max_unbalance
+        ),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metrics_with(cycle_hz: f64) -> Metrics {
+        Metrics {
+            average_starting_acceleration_mps2: 0.0,
+            adhesion_utilisation_mean: None,
+            adhesion_utilisation_per_axle: Vec::new(),
+            max_slip_velocity_mps: Vec::new(),
+            speeds: Vec::new(),
+            tractive_force_rms_n: None,
+            stick_slip_episodes: 0,
+            stick_slip_episodes_per_axle: Vec::new(),
+            controller_cycle_frequency_hz: vec![("wsc".into(), Some(cycle_hz))],
+        }
+    }
+
+    /// Seed 002's bad matching: a 5.6 Hz cycle whose 3rd harmonic (16.8 Hz) lies within 10 % of
+    /// a 17 Hz drive mode; a 30 Hz mode is clear of 5.6, 11.2 and 16.8 Hz.
+    #[test]
+    fn a_controller_harmonic_near_a_drive_mode_warns() {
+        let c = ChecksSettings::default();
+        let near = Ok(vec![(17.0, vec!["k_beta_twist_rad".to_string()])]);
+        let check = matching(&c, &near, &metrics_with(5.6));
+        assert_eq!(check.status, Status::Warning);
+        assert!(
+            check.messages[0].contains("3rd harmonic 16.80 Hz"),
+            "{:?}",
+            check.messages
+        );
+        let far = Ok(vec![(30.0, vec!["k_beta_twist_rad".to_string()])]);
+        assert_eq!(
+            matching(&c, &far, &metrics_with(5.6)).status,
+            Status::Passed
+        );
+    }
+
+    /// λ = v/f: a 300 Hz mode has 25-80 mm between 7.5 and 24 m/s, so a run to 20 m/s meets it
+    /// from 27 to 72 km/h; a 30 Hz mode needs 0.75-2.4 m/s, below a run at 10-20 m/s.
+    #[test]
+    fn a_mode_with_a_corrugation_wavelength_at_the_run_speeds_warns() {
+        let c = ChecksSettings::default();
+        let m = Ok(vec![(300.0, vec!["gear_mesh_twist_rad".to_string()])]);
+        let check = corrugation(&c, &m, (0.0, 20.0));
+        assert_eq!(check.status, Status::Warning);
+        assert!(
+            check.messages[0].contains("between 27.0 and 72.0 km/h"),
+            "{:?}",
+            check.messages
+        );
+        let low = Ok(vec![(30.0, vec!["axle_twist_rad".to_string()])]);
+        assert_eq!(corrugation(&c, &low, (10.0, 20.0)).status, Status::Passed);
+    }
+}

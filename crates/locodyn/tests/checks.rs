@@ -1,0 +1,127 @@
+//! The design checks on runs: the Hertz pressure against a limit (p0 = 3Q/(2π a b) with the
+//! fixed 6 mm semi-axes of the seed-002 drive at 147.15 kN: 1951 MPa), the coupling unbalance of
+//! seed-001 eq. 3, and summary.json carrying every check.
+
+use locodyn::analysis::checks::{design_checks, Status};
+use locodyn::analysis::metrics::metrics;
+use locodyn::scenario::{self, Override, Scenario};
+use locodyn::sim;
+
+fn load(text: &str, set: &[&str]) -> Scenario {
+    let o = set.iter().map(|s| Override::parse(s).unwrap()).collect();
+    match scenario::load("c.toml", text, o) {
+        Ok((s, _)) => s,
+        Err(e) => panic!("{e:?}"),
+    }
+}
+
+fn wu_drive() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/wu_drive.toml"
+    ))
+    .unwrap()
+    .replace(
+        "[solver]",
+        "[checks]\nmax_contact_pressure = \"1.5 GPa\"\n\n[solver]",
+    )
+}
+
+#[test]
+fn the_hertz_pressure_is_checked_against_its_limit() {
+    let p0 = 3.0 * 147.15e3 / (2.0 * std::f64::consts::PI * 6e-3 * 6e-3);
+    for (limit, status) in [("1.5 GPa", Status::Warning), ("2.5 GPa", Status::Passed)] {
+        let sc = load(
+            &wu_drive(),
+            &[
+                "stop.time=0.1 s",
+                &format!("checks.max_contact_pressure={limit}"),
+            ],
+        );
+        let r = sim::run(&sc, &mut |_| {}).unwrap();
+        let checks = design_checks(&sc, &r, &metrics(&sc, &r));
+        let c = checks
+            .iter()
+            .find(|c| c.name == "contact_pressure")
+            .unwrap();
+        assert_eq!(c.status, status, "{:?}", c.messages);
+        assert!(
+            c.messages[0].contains(&format!("{:.0} MPa", p0 / 1e6)),
+            "{:?} {p0}",
+            c.messages
+        );
+    }
+}
+
+#[test]
+fn an_unbalance_above_half_a_percent_warns() {
+    let text = r#"
+[contact]
+model = "polach"
+preset = "dry"
+mu0 = 0.36
+semi_axes = { a = "6.0 mm", b = "6.0 mm" }
+[vehicles.share]
+mass = "20.5 t"
+length = "4 m"
+resistance = { model = "davis", a = "12000 N" }
+[train]
+consist = ["share"]
+initial_speed = "20 m/s"
+curve_resistance = "none"
+[drives.axle]
+presets = [{ type = "eu11", name = "e", torque = "1808.219178 N*m", leading = true }]
+[solver]
+initialisation = "steady"
+[stop]
+time = "0.1 s"
+"#;
+    for (u, status) in [("0.5 %", Status::Passed), ("1 %", Status::Warning)] {
+        let sc = load(
+            text,
+            &[&format!("drives.axle.presets[0].parameters.unbalance={u}")],
+        );
+        let r = sim::run(&sc, &mut |_| {}).unwrap();
+        let checks = design_checks(&sc, &r, &metrics(&sc, &r));
+        let c = checks
+            .iter()
+            .find(|c| c.name == "coupling_unbalance")
+            .unwrap();
+        assert_eq!(c.status, status, "{:?}", c.messages);
+    }
+}
+
+#[test]
+fn summary_json_carries_every_check_and_metric() {
+    let sc = load(&wu_drive(), &["stop.time=0.1 s"]);
+    let r = sim::run(&sc, &mut |_| {}).unwrap();
+    let s = locodyn::summary::summary(&sc, &r);
+    let names: Vec<&str> = s["design_checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["check"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "controller_drive_matching",
+            "rail_corrugation_risk",
+            "contact_pressure",
+            "coupling_unbalance"
+        ]
+    );
+    for key in [
+        "average_starting_acceleration_mps2",
+        "adhesion_utilisation",
+        "max_slip_velocity_mps",
+        "time_to_speed_s",
+        "distance_to_speed_m",
+        "tractive_force_rms_n",
+        "stick_slip_episodes",
+        "controller_cycle_frequency_hz",
+        "energy_ledger",
+    ] {
+        assert!(s.get(key).is_some(), "{key}");
+    }
+}
