@@ -13,6 +13,7 @@ mod fit;
 mod irregularity;
 mod plot;
 mod spectrum;
+mod sweep;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -101,6 +102,9 @@ enum Command {
     Spectrum(Box<spectrum::SpectrumArgs>),
     /// Track irregularity (vertical profile, alignment, cross-level) from the FRA class PSDs.
     Irregularity(Box<irregularity::IrregularityArgs>),
+    /// Runs a scenario over varied values (cartesian product or a design table) in parallel
+    /// and writes one row of metrics per run to DIR/sweep.csv.
+    Sweep(Box<sweep::SweepArgs>),
 }
 
 fn main() -> ExitCode {
@@ -237,6 +241,7 @@ fn main() -> ExitCode {
                 },
             }
         }
+        Command::Sweep(a) => sweep::run(&a),
         Command::Schema => {
             println!(
                 "{}",
@@ -262,6 +267,16 @@ fn load(path: Option<&Path>, set: &[String]) -> Result<(Scenario, ScenarioSource
             locodyn::DEFAULT_SCENARIO.to_string(),
         ),
     };
+    load_text(&name, &text, set)
+}
+
+/// Loads a scenario's text with overrides, reporting its errors with their source lines.
+fn load_text(
+    name: &str,
+    text: &str,
+    set: &[String],
+) -> Result<(Scenario, ScenarioSource), ExitCode> {
+    let name = name.to_string();
     let mut overrides = Vec::new();
     for s in set {
         match Override::parse(s) {

@@ -666,3 +666,72 @@ fn presets_are_listed_with_their_defaults() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("seed002"));
 }
+
+/// A 2 × 2 sweep: four rows in run order, the same file with one thread or two, the plot of a
+/// metric; a design table runs its rows; a bad value stops before any run, naming it.
+#[test]
+fn sweeps_are_deterministic_and_complete() {
+    let scenario = benchmark("sd1_open.toml");
+    let sweep = |jobs: &str, dir: &std::path::Path| {
+        let o = locodyn()
+            .args([
+                "sweep",
+                "--quiet",
+                "--set",
+                "stop.time=0.3 s",
+                "--vary",
+                "drives.axle1.springs[0].stiffness=5 MN*m/rad,8 MN*m/rad",
+                "--vary",
+                "rail.mu0=0.3,0.4",
+                "--metric",
+                "final_speed_mps",
+                "--jobs",
+                jobs,
+                "--out",
+            ])
+            .arg(dir)
+            .arg(&scenario)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(dir.join("sweep.csv")).unwrap()
+    };
+    let (d1, d2) = (temp_dir("sweep1"), temp_dir("sweep2"));
+    let a = sweep("1", &d1);
+    assert_eq!(a, sweep("2", &d2));
+    let lines: Vec<&str> = a.lines().collect();
+    assert_eq!(lines.len(), 5);
+    assert!(lines[0].starts_with("run,drives.axle1.springs[0].stiffness,rail.mu0,stop_reason"));
+    assert!(lines[1].starts_with("1,5 MN*m/rad,0.3,time,"));
+    assert!(lines[4].starts_with("4,8 MN*m/rad,0.4,time,"));
+    assert!(d1.join("final_speed_mps.svg").exists());
+
+    let design = temp_dir("design").join("design.csv");
+    std::fs::write(&design, "rail.mu0,stop.time\n0.35,0.2 s\n0.25,0.3 s\n").unwrap();
+    let d3 = temp_dir("sweep3");
+    let o = locodyn()
+        .args(["sweep", "--quiet", "--design"])
+        .arg(&design)
+        .arg("--out")
+        .arg(&d3)
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(d3.join("sweep.csv")).unwrap();
+    assert!(
+        csv.lines()
+            .nth(2)
+            .unwrap()
+            .starts_with("2,0.25,0.3 s,time,0.3,"),
+        "{csv}"
+    );
+
+    let o = locodyn()
+        .args(["sweep", "--quiet", "--vary", "rail.mu0=0.3,fast"])
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("run 2"));
+}
