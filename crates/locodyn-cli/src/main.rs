@@ -287,9 +287,9 @@ fn load_text(
             }
         }
     }
-    scenario::load(&name, &text, overrides).map_err(|errors| {
+    scenario::load(&name, text, overrides).map_err(|errors| {
         for e in &errors {
-            report(e, &name, &text);
+            report(e, &name, text);
         }
         eprintln!(
             "{} error{} in {name}",
