@@ -8,12 +8,14 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 mod adhesion;
+mod compare;
 mod curve;
 mod fit;
 mod irregularity;
 mod plot;
 mod spectrum;
 mod sweep;
+mod table;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -105,6 +107,8 @@ enum Command {
     /// Runs a scenario over varied values (cartesian product or a design table) in parallel
     /// and writes one row of metrics per run to DIR/sweep.csv.
     Sweep(Box<sweep::SweepArgs>),
+    /// Compares a run with measured data (by time or distance): deviations and plots.
+    Compare(Box<compare::CompareArgs>),
 }
 
 fn main() -> ExitCode {
@@ -242,6 +246,13 @@ fn main() -> ExitCode {
             }
         }
         Command::Sweep(a) => sweep::run(&a),
+        Command::Compare(a) => match compare::run(&a) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(1)
+            }
+        },
         Command::Schema => {
             println!(
                 "{}",

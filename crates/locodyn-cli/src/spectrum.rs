@@ -1,6 +1,6 @@
 //! `locodyn spectrum RUN_DIR --signal NAME`: amplitude spectrum of a recorded signal.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::Args;
 use locodyn::analysis::spectrum::amplitude_spectrum;
@@ -36,37 +36,13 @@ pub struct SpectrumArgs {
     derivative: bool,
 }
 
-fn read_columns(path: &Path, signal: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
-    let name = path.display().to_string();
-    let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{name}: {e}"))?;
-    let header = rdr.headers().map_err(|e| format!("{name}: {e}"))?.clone();
-    let ti = header
-        .iter()
-        .position(|h| h == "t_s")
-        .ok_or_else(|| format!("{name}: no column t_s"))?;
-    let si = header.iter().position(|h| h == signal).ok_or_else(|| {
-        let cols: Vec<&str> = header.iter().collect();
-        let help = locodyn::text::nearest(signal, cols.iter().copied(), 3)
-            .map(|s| format!(" (did you mean `{s}`?)"))
-            .unwrap_or_default();
-        format!("{name}: no signal `{signal}`{help}")
-    })?;
-    let (mut t, mut x) = (Vec::new(), Vec::new());
-    for (row, rec) in rdr.records().enumerate() {
-        let rec = rec.map_err(|e| format!("{name}:{}: {e}", row + 2))?;
-        let num = |i: usize| -> Result<f64, String> {
-            rec.get(i)
-                .and_then(|c| c.parse::<f64>().ok())
-                .ok_or_else(|| format!("{name}:{}:{}: not a number", row + 2, i + 1))
-        };
-        t.push(num(ti)?);
-        x.push(num(si)?);
-    }
-    Ok((t, x))
-}
-
 pub fn run(a: &SpectrumArgs) -> Result<(), String> {
-    let (t, mut x) = read_columns(&a.run_dir.join("timeseries.csv"), &a.signal)?;
+    let mut cols =
+        crate::table::read_columns(&a.run_dir.join("timeseries.csv"), &["t_s", &a.signal])?;
+    let (mut x, t) = (
+        cols.pop().expect("two columns"),
+        cols.pop().expect("two columns"),
+    );
     let name = if a.derivative {
         x = locodyn::analysis::spectrum::derivative(&t, &x);
         format!("d/dt {}", a.signal)

@@ -735,3 +735,81 @@ fn sweeps_are_deterministic_and_complete() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("run 2"));
 }
+
+/// A "measurement" made from a run itself, every 5th sample with 1 kN added to the force:
+/// compared by time and by distance the force differs by 1 kN RMS, the speed by nothing; the
+/// time at a distance is the run's; a missing column is an error naming it.
+#[test]
+fn compare_reports_the_deviation_of_a_shifted_measurement() {
+    let dir = temp_dir("compare");
+    let o = locodyn()
+        .args(["run", "--quiet", "--set", "stop.time=1 s", "--out"])
+        .arg(&dir)
+        .arg(benchmark("sd1_open.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut rdr = csv::Reader::from_path(dir.join("timeseries.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|x| x == n).unwrap();
+    let (it, ix, iv, ff) = (
+        col("t_s"),
+        col("x_m"),
+        col("v_mps"),
+        col("tractive_force_total_n"),
+    );
+    let mut meas = String::from("time,dist,speed,force\n");
+    let mut x0 = None;
+    for (k, rec) in rdr.records().enumerate() {
+        let rec = rec.unwrap();
+        let g = |i: usize| rec[i].parse::<f64>().unwrap();
+        let x0 = *x0.get_or_insert(g(ix));
+        if k % 5 == 0 {
+            meas += &format!("{},{},{},{}\n", g(it), g(ix) - x0, g(iv), g(ff) + 1000.0);
+        }
+    }
+    let file = dir.join("measured.csv");
+    std::fs::write(&file, meas).unwrap();
+    for by in ["time", "distance"] {
+        let o = locodyn()
+            .arg("compare")
+            .arg(&dir)
+            .arg(&file)
+            .args([
+                "--map",
+                "tractive_force_total_n=force",
+                "--map",
+                "v_mps=speed",
+                "--by",
+                by,
+                "--time-column",
+                "time",
+                "--distance-column",
+                "dist",
+                "--distance",
+                "10 m",
+                "--json",
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let rms = |k: usize| j["signals"][k]["rms_difference"].as_f64().unwrap();
+        assert!((rms(0) - 1000.0).abs() < 1e-3, "{by}: {}", rms(0));
+        assert!(rms(1) < 1e-6, "{by}: {}", rms(1));
+        let t = &j["time_at_distance"];
+        assert!(
+            (t["simulated_s"].as_f64().unwrap() - t["measured_s"].as_f64().unwrap()).abs() < 0.01
+        );
+        assert!(dir.join("compare_v_mps.svg").exists());
+    }
+    let o = locodyn()
+        .arg("compare")
+        .arg(&dir)
+        .arg(&file)
+        .args(["--map", "v_mps=sped", "--time-column", "time"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no column `sped` (did you mean `speed`?)"));
+}
