@@ -13,6 +13,7 @@ mod curve;
 mod fit;
 mod irregularity;
 mod plot;
+mod report;
 mod spectrum;
 mod sweep;
 mod table;
@@ -55,6 +56,9 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Do not write DIR/report.html.
+        #[arg(long)]
+        no_report: bool,
     },
     /// Validate a scenario without running it.
     Check {
@@ -126,7 +130,8 @@ fn main() -> ExitCode {
             out,
             overrides,
             quiet,
-        } => cmd_run(scenario.as_deref(), out, &overrides.set, quiet),
+            no_report,
+        } => cmd_run(scenario.as_deref(), out, &overrides.set, quiet, !no_report),
         Command::Check {
             scenario,
             overrides,
@@ -578,7 +583,13 @@ fn cmd_check(path: &Path, set: &[String]) -> ExitCode {
     }
 }
 
-fn cmd_run(path: Option<&Path>, out: Option<PathBuf>, set: &[String], quiet: bool) -> ExitCode {
+fn cmd_run(
+    path: Option<&Path>,
+    out: Option<PathBuf>,
+    set: &[String],
+    quiet: bool,
+    report: bool,
+) -> ExitCode {
     let (sc, source) = match load(path, set) {
         Ok(x) => x,
         Err(code) => return code,
@@ -629,7 +640,16 @@ fn cmd_run(path: Option<&Path>, out: Option<PathBuf>, set: &[String], quiet: boo
         }
     };
     let summary = locodyn::summary::summary(&sc, &result);
-    let written = write_outputs(&out, &summary, &result);
+    let written = write_outputs(&out, &summary, &result).and_then(|()| {
+        if report {
+            fs::write(
+                out.join("report.html"),
+                report::html(&sc, &result, &summary),
+            )
+        } else {
+            Ok(())
+        }
+    });
     print_summary(&sc, &result, &out);
     // The design checks' warnings, with their numbers (also in summary.json).
     for c in summary["design_checks"].as_array().into_iter().flatten() {

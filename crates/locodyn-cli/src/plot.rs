@@ -103,6 +103,31 @@ pub fn chart(
     }
 }
 
+/// The chart as an SVG document in a string (for a report), width × height px.
+pub fn svg_string(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    size: (u32, u32),
+) -> Result<String, String> {
+    register();
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, size).into_drawing_area();
+        draw(
+            root,
+            title,
+            x_label,
+            y_label,
+            series,
+            false,
+            LegendPosition::UpperRight,
+        )?;
+    }
+    Ok(buf)
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,

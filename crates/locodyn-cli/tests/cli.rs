@@ -813,3 +813,65 @@ fn compare_reports_the_deviation_of_a_shifted_measurement() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("no column `sped` (did you mean `speed`?)"));
 }
+
+/// `locodyn run` writes a self-contained report (no scripts, no external resources) that
+/// headless Chromium renders into a page with content: the screenshot has text and plot lines
+/// in many colours, not a blank or an error page. Chromium is Debian's, installed by .ci/run.
+#[test]
+fn the_report_renders_in_headless_chromium() {
+    let dir = temp_dir("report");
+    let o = locodyn()
+        .args(["run", "--quiet", "--set", "stop.time=1 s", "--out"])
+        .arg(&dir)
+        .arg(benchmark("sd1.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    for section in ["Design checks", "Metrics", "Energy ledger", "Plots", "<svg"] {
+        assert!(html.contains(section), "{section}");
+    }
+    assert!(!html.contains("<script") && !html.contains(" src=") && !html.contains(" href="));
+    let png = dir.join("report.png");
+    let status = std::process::Command::new("chromium")
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--hide-scrollbars",
+            "--window-size=1100,2400",
+        ])
+        .arg(format!(
+            "--user-data-dir={}",
+            dir.join("chromium").display()
+        ))
+        .arg(format!("--screenshot={}", png.display()))
+        .arg(format!("file://{}", dir.join("report.html").display()))
+        .output()
+        .expect("chromium (Debian's package; .ci/run installs it)");
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let decoder = png::Decoder::new(std::fs::File::open(&png).unwrap());
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (1100, 2400));
+    let channels = info.color_type.samples();
+    let px: Vec<&[u8]> = buf[..info.buffer_size()].chunks(channels).collect();
+    let ink = px
+        .iter()
+        .filter(|p| p[..3].iter().any(|&c| c < 200))
+        .count();
+    let blue = px.iter().filter(|p| p[2] > 150 && p[0] < 90).count();
+    // Text and rules on a white page: a few per cent of dark pixels; the plots' blue lines.
+    assert!(ink > px.len() / 100, "ink {ink} of {}", px.len());
+    assert!(blue > 1000, "blue {blue}");
+}
