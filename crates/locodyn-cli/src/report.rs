@@ -127,25 +127,20 @@ figure {{ margin: 1em 0; }} svg {{ max-width: 100%; height: auto; }}
             .map_or("—".into(), |x| format!("{:.2} {unit}", x * scale));
         format!("<div class=\"card\"><b>{x}</b><span>{label}</span></div>")
     };
-    let _ = write!(
+    let balance = s["energy_balance_rel_error"]
+        .as_f64()
+        .map_or("—".into(), |x| format!("{x:.1e}"));
+    let _ = writeln!(
         h,
-        "<div class=\"cards\">{}{}{}{}{}<div class=\"card\"><b>{}</b><span>stop reason</span></div></div>\n",
+        "<div class=\"cards\">{}{}{}<div class=\"card\"><b>{balance}</b><span>energy balance error</span></div>{}<div class=\"card\"><b>{}</b><span>stop reason</span></div></div>",
         card(&s["final_time_s"], "simulated time", 1.0, "s"),
         card(&s["final_speed_mps"], "final speed", 3.6, "km/h"),
         card(&s["distance_m"], "distance", 1.0, "m"),
-        format!(
-            "<div class=\"card\"><b>{}</b><span>energy balance error</span></div>",
-            s["energy_balance_rel_error"].as_f64().map_or("—".into(), |x| format!("{x:.1e}"))
-        ),
         card(&s["real_time_factor"], "× real time", 1.0, ""),
         esc(s["stop_reason"].as_str().unwrap_or("")),
     );
     if let Some(f) = s.get("failure").filter(|f| !f.is_null()) {
-        let _ = write!(
-            h,
-            "<p class=\"warning\">The run failed: {}</p>\n",
-            number(f)
-        );
+        let _ = writeln!(h, "<p class=\"warning\">The run failed: {}</p>", number(f));
     }
     // Design checks.
     h += "<h2>Design checks</h2><table><tr><th>check</th><th>status</th><th>findings</th></tr>\n";
@@ -157,9 +152,9 @@ figure {{ margin: 1em 0; }} svg {{ max-width: 100%; height: auto; }}
             .flatten()
             .map(|m| esc(m.as_str().unwrap_or("")))
             .collect();
-        let _ = write!(
+        let _ = writeln!(
             h,
-            "<tr><td>{}</td><td class=\"{status}\">{status}</td><td>{}</td></tr>\n",
+            "<tr><td>{}</td><td class=\"{status}\">{status}</td><td>{}</td></tr>",
             esc(c["check"].as_str().unwrap_or("")),
             msgs.join("<br>")
         );
@@ -180,9 +175,9 @@ figure {{ margin: 1em 0; }} svg {{ max-width: 100%; height: auto; }}
         "couplers",
     ] {
         if let Some(v) = s.get(key) {
-            let _ = write!(
+            let _ = writeln!(
                 h,
-                "<tr><td>{}</td><td class=\"n\">{}</td></tr>\n",
+                "<tr><td>{}</td><td class=\"n\">{}</td></tr>",
                 esc(key),
                 number(v)
             );
@@ -195,7 +190,7 @@ figure {{ margin: 1em 0; }} svg {{ max-width: 100%; height: auto; }}
         let mj = v
             .as_f64()
             .map_or("—".into(), |x| format!("{:.6} MJ", x / 1e6));
-        let _ = write!(h, "<tr><td>{}</td><td class=\"n\">{mj}</td></tr>\n", esc(k));
+        let _ = writeln!(h, "<tr><td>{}</td><td class=\"n\">{mj}</td></tr>", esc(k));
     }
     h += "</table>\n";
     // Plots.
@@ -265,11 +260,11 @@ figure {{ margin: 1em 0; }} svg {{ max-width: 100%; height: auto; }}
         }
     }
     for f in figures.into_iter().flatten() {
-        let _ = write!(h, "<figure>{f}</figure>\n");
+        let _ = writeln!(h, "<figure>{f}</figure>");
     }
-    let _ = write!(
+    let _ = writeln!(
         h,
-        "<p class=\"sub\">locodyn {}, solver {} ({} steps), {} samples.</p>\n</body></html>\n",
+        "<p class=\"sub\">locodyn {}, solver {} ({} steps), {} samples.</p>\n</body></html>",
         esc(s["locodyn_version"].as_str().unwrap_or("")),
         esc(s["solver"]["method"].as_str().unwrap_or("")),
         number(&s["steps"]),
