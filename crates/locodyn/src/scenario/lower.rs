@@ -2275,14 +2275,7 @@ fn lower_controllers(
             continue;
         }
         // combined_correction: names must exist in the drives.
-        let motors: Vec<&str> = drives
-            .iter()
-            .flat_map(|d| d.motors.iter().map(|m| m.name.as_str()))
-            .collect();
-        let nodes: Vec<&str> = drives
-            .iter()
-            .flat_map(|d| d.nodes.iter().map(|n| n.name.as_str()))
-            .collect();
+        let (motors, nodes) = control::drive_names(drives);
         let wheels: Vec<&str> = drives
             .iter()
             .flat_map(|d| d.wheels.iter().map(|w| w.name.as_str()))
@@ -2293,26 +2286,16 @@ fn lower_controllers(
                        list: &[&str],
                        what: &str|
          -> Option<String> {
-            let Some(s) = s else {
-                l.err(
-                    at.clone(),
-                    format!("missing `{}` (the {what} it works on)", f(key)),
-                    None,
-                );
-                return None;
-            };
-            let n = s.get().trim();
-            if list.contains(&n) {
-                Some(n.to_string())
-            } else {
-                let help =
-                    nearest(n, list.iter().copied(), 2).map(|x| format!("did you mean `{x}`?"));
-                l.err(
-                    s.span(),
-                    format!("`{}`: no {what} `{n}` in the drives", f(key)),
-                    help,
-                );
-                None
+            match s {
+                Some(s) => control::known_name(l, s, list, &f(key), what),
+                None => {
+                    l.err(
+                        at.clone(),
+                        format!("missing `{}` (the {what} it works on)", f(key)),
+                        None,
+                    );
+                    None
+                }
             }
         };
         let mut motor = name_of(l, &c.motor, "motor", &motors, "motor");

@@ -22,6 +22,42 @@ const GAIN_I: Expect = Expect {
     what: "torque per integrated slip velocity",
 };
 
+/// The motor and node names of the drives.
+pub(super) fn drive_names(drives: &[DriveSpec]) -> (Vec<&str>, Vec<&str>) {
+    (
+        drives
+            .iter()
+            .flat_map(|d| d.motors.iter().map(|m| m.name.as_str()))
+            .collect(),
+        drives
+            .iter()
+            .flat_map(|d| d.nodes.iter().map(|n| n.name.as_str()))
+            .collect(),
+    )
+}
+
+/// `s` if it is one of `list` (a drive's motors or nodes), else an error at it naming `field`
+/// with the nearest name as help.
+pub(super) fn known_name(
+    l: &mut Lower,
+    s: &crate::scenario::raw::SStr,
+    list: &[&str],
+    field: &str,
+    what: &str,
+) -> Option<String> {
+    let n = s.get().trim();
+    if list.contains(&n) {
+        return Some(n.to_string());
+    }
+    let help = nearest(n, list.iter().copied(), 2).map(|x| format!("did you mean `{x}`?"));
+    l.err(
+        s.span(),
+        format!("`{field}`: no {what} `{n}` in the drives"),
+        help,
+    );
+    None
+}
+
 /// The sensors of controller `f("sensor")` sampled every `period` s; ideal without a table.
 pub(super) fn lower_sensor(
     l: &mut Lower,
@@ -179,36 +215,14 @@ pub(super) fn lower_vehicle_control(
             }
         }
     };
-    let motors: Vec<&str> = drives
-        .iter()
-        .flat_map(|d| d.motors.iter().map(|m| m.name.as_str()))
-        .collect();
-    let nodes: Vec<&str> = drives
-        .iter()
-        .flat_map(|d| d.nodes.iter().map(|n| n.name.as_str()))
-        .collect();
+    let (motors, nodes) = drive_names(drives);
     let mut axles = Vec::new();
     match &c.axles {
         Some(list) if !list.is_empty() => {
             for (i, a) in list.iter().enumerate() {
                 let g = |k: &str| f(&format!("axles[{i}].{k}"));
-                let mut known = |s: &crate::scenario::raw::SStr, list: &[&str], what: &str| {
-                    let n = s.get().trim();
-                    if list.contains(&n) {
-                        Some(n.to_string())
-                    } else {
-                        let help = nearest(n, list.iter().copied(), 2)
-                            .map(|x| format!("did you mean `{x}`?"));
-                        l.err(
-                            s.span(),
-                            format!("`{}`: no {what} `{n}` in the drives", g(what)),
-                            help,
-                        );
-                        None
-                    }
-                };
-                let motor = known(&a.motor, &motors, "motor");
-                let node = known(&a.node, &nodes, "node");
+                let motor = known_name(l, &a.motor, &motors, &g("motor"), "motor");
+                let node = known_name(l, &a.node, &nodes, &g("node"), "node");
                 let radius = l.positive(&a.radius, Expect::LENGTH, &g("radius"), false);
                 let share = l.opt_positive(&a.share, Expect::RATIO, &g("share"), 1.0, false);
                 let limit = match &a.slip_limit {
@@ -307,34 +321,19 @@ pub(super) fn lower_adhesion_control(
     use crate::sim::adhesion::Seeker;
     let f = |k: &str| format!("controllers.{name}.{k}");
     let at = c.kind.span();
-    let motors: Vec<&str> = drives
-        .iter()
-        .flat_map(|d| d.motors.iter().map(|m| m.name.as_str()))
-        .collect();
-    let nodes: Vec<&str> = drives
-        .iter()
-        .flat_map(|d| d.nodes.iter().map(|n| n.name.as_str()))
-        .collect();
+    let (motors, nodes) = drive_names(drives);
     let named = |l: &mut Lower,
                  s: &Option<crate::scenario::raw::SStr>,
                  key: &str,
                  list: &[&str]|
      -> Option<String> {
-        let Some(s) = s else {
-            l.err(at.clone(), format!("missing `{}`", f(key)), None);
-            return None;
-        };
-        let n = s.get().trim();
-        if list.contains(&n) {
-            return Some(n.to_string());
+        match s {
+            Some(s) => known_name(l, s, list, &f(key), key),
+            None => {
+                l.err(at.clone(), format!("missing `{}`", f(key)), None);
+                None
+            }
         }
-        let help = nearest(n, list.iter().copied(), 2).map(|x| format!("did you mean `{x}`?"));
-        l.err(
-            s.span(),
-            format!("`{}`: no {key} `{n}` in the drives", f(key)),
-            help,
-        );
-        None
     };
     let motor = named(l, &c.motor, "motor", &motors);
     let node = named(l, &c.speed_node, "speed_node", &nodes);
