@@ -69,5 +69,28 @@ fn solvers(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, solvers);
+/// SD1 with fixed RK4 steps aligned to its 1 kHz controller, timed as the control issue asks:
+/// the simulation loop only (`wall_time_s` of the run: no parsing, no steady-state solve).
+fn sd1_loop(c: &mut Criterion) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../benchmarks/sd1.toml");
+    let text = std::fs::read_to_string(path).expect("benchmarks/sd1.toml");
+    let o = vec![Override::parse("solver.method=\"rk4\"").unwrap()];
+    let sc = scenario::load(path, &text, o).expect("valid").0;
+    let mut group = c.benchmark_group("sd1_loop");
+    group.sample_size(20);
+    group.bench_function("rk4_1ms", |b| {
+        b.iter_custom(|iters| {
+            let mut total = std::time::Duration::ZERO;
+            for _ in 0..iters {
+                let r = locodyn::sim::run(&sc, &mut |_| {}).expect("runs");
+                assert_eq!(r.stop, locodyn::sim::StopReason::Time);
+                total += std::time::Duration::from_secs_f64(r.wall_time_s);
+            }
+            total
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, solvers, sd1_loop);
 criterion_main!(benches);
