@@ -683,9 +683,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
     };
     // Dense LU up to a few dozen states (drives, a locomotive); sparse LU for long trains,
     // whose Jacobian is a chain with a few dense columns.
-    let outcome = if sc.solver.method == SolverMethod::Rk4 {
-        ctx.drive_fixed(&setup, &mut book, progress)
-    } else if n > SPARSE_FROM_STATES {
+    let outcome = if n > SPARSE_FROM_STATES {
         integrate::<FaerSparseMat<f64>, FaerSparseLU<f64>>(&setup, &ctx, &mut book, progress)?
     } else {
         integrate::<NalgebraMat<f64>, NalgebraLU<f64>>(&setup, &ctx, &mut book, progress)?
@@ -744,6 +742,10 @@ where
     for<'b> &'b Mat: std::ops::Mul<diffsol::Scale<f64>, Output = Mat>,
 {
     let sc = setup.sc;
+    if sc.solver.method == SolverMethod::Rk4 {
+        // Fixed steps: no diffsol problem to build.
+        return Ok(ctx.drive_fixed(setup, book, progress));
+    }
     let sys = ctx.system;
     let n = sys.len();
     let inputs = ctx.inputs;
@@ -832,7 +834,7 @@ where
         SolverMethod::Tsit45 => problem
             .tsit45()
             .map(|mut s| ctx.drive(&mut s, book, progress)),
-        SolverMethod::Rk4 => unreachable!("the fixed-step method does not build a diffsol problem"),
+        SolverMethod::Rk4 => Ok(ctx.drive_fixed(setup, book, progress)),
     };
     r.map_err(|e| SetupError(format!("cannot start the solver: {e}")))
 }
