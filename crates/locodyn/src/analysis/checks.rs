@@ -86,13 +86,7 @@ pub fn design_checks(sc: &Scenario, r: &RunResult, metrics: &Metrics) -> Vec<Che
     let mut out = Vec::new();
     out.push(matching(c, &modes, metrics));
     out.push(match r.series.column("v_mps") {
-        Some(v) => corrugation(
-            c,
-            &modes,
-            v.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &x| {
-                (a.min(x.abs()), b.max(x.abs()))
-            }),
-        ),
+        Some(v) => corrugation(c, &modes, v.iter().fold(0.0f64, |a, &x| a.max(x.abs()))),
         None => skipped("rail_corrugation_risk", "v_mps was not recorded".into()),
     });
     out.push(pressure(sc, &system, r));
@@ -171,11 +165,13 @@ fn matching(
     )
 }
 
-/// A drive mode f whose wavelength v/f lies in the band at a speed the run went through.
+/// A drive mode f whose wavelength v/f at the running speed v (the run's highest) lies in the
+/// band. (The speeds of a start sweep every band at walking pace; corrugation grows where trains
+/// pass at their running speed, seed 001.)
 fn corrugation(
     c: &ChecksSettings,
     modes: &Result<Vec<(f64, Vec<String>)>, String>,
-    (v_lo, v_hi): (f64, f64),
+    v: f64,
 ) -> Check {
     const NAME: &str = "rail_corrugation_risk";
     let modes = match modes {
@@ -183,32 +179,28 @@ fn corrugation(
         Err(e) => return skipped(NAME, e.clone()),
     };
     let (w_lo, w_hi) = c.corrugation_band_m;
-    let mut findings = Vec::new();
-    for (f, dominant) in modes {
-        // λ = v/f in [w_lo, w_hi] for v in [w_lo f, w_hi f].
-        let (a, b) = ((w_lo * f).max(v_lo), (w_hi * f).min(v_hi));
-        if a <= b {
-            findings.push(format!(
-                "the drive mode at {f:.2} Hz ({}) has wavelengths {:.0}-{:.0} mm between {:.1} and {:.1} km/h, inside the corrugation band {:.0}-{:.0} mm",
+    let findings = modes
+        .iter()
+        .filter(|(f, _)| (w_lo..=w_hi).contains(&(v / f)))
+        .map(|(f, dominant)| {
+            format!(
+                "at the running speed {:.1} km/h the drive mode at {f:.2} Hz ({}) has a wavelength of {:.1} mm, inside the corrugation band {:.0}-{:.0} mm",
+                3.6 * v,
                 dominant.join(", "),
-                1e3 * a / f,
-                1e3 * b / f,
-                3.6 * a,
-                3.6 * b,
+                1e3 * v / f,
                 1e3 * w_lo,
                 1e3 * w_hi
-            ));
-        }
-    }
+            )
+        })
+        .collect();
     verdict(
         NAME,
         findings,
         format!(
-            "no drive mode's wavelength in {:.0}-{:.0} mm at {:.1}-{:.1} km/h",
+            "no drive mode's wavelength in {:.0}-{:.0} mm at the running speed {:.1} km/h",
             1e3 * w_lo,
             1e3 * w_hi,
-            3.6 * v_lo,
-            3.6 * v_hi
+            3.6 * v
         ),
     )
 }
@@ -333,20 +325,19 @@ mod tests {
         );
     }
 
-    /// λ = v/f: a 300 Hz mode has 25-80 mm between 7.5 and 24 m/s, so a run to 20 m/s meets it
-    /// from 27 to 72 km/h; a 30 Hz mode needs 0.75-2.4 m/s, below a run at 10-20 m/s.
+    /// λ = v/f: at 20 m/s a 300 Hz mode has 66.7 mm, inside 25-80 mm; a 30 Hz mode 667 mm.
     #[test]
-    fn a_mode_with_a_corrugation_wavelength_at_the_run_speeds_warns() {
+    fn a_mode_with_a_corrugation_wavelength_at_the_running_speed_warns() {
         let c = ChecksSettings::default();
         let m = Ok(vec![(300.0, vec!["gear_mesh_twist_rad".to_string()])]);
-        let check = corrugation(&c, &m, (0.0, 20.0));
+        let check = corrugation(&c, &m, 20.0);
         assert_eq!(check.status, Status::Warning);
         assert!(
-            check.messages[0].contains("between 27.0 and 72.0 km/h"),
+            check.messages[0].contains("wavelength of 66.7 mm"),
             "{:?}",
             check.messages
         );
         let low = Ok(vec![(30.0, vec!["axle_twist_rad".to_string()])]);
-        assert_eq!(corrugation(&c, &low, (10.0, 20.0)).status, Status::Passed);
+        assert_eq!(corrugation(&c, &low, 20.0).status, Status::Passed);
     }
 }
