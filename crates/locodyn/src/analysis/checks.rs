@@ -83,15 +83,15 @@ pub fn design_checks(sc: &Scenario, r: &RunResult, metrics: &Metrics) -> Vec<Che
     let system = System::new(sc);
     let c = &sc.checks;
     let modes = drive_modes(&system, r);
-    let mut out = Vec::new();
-    out.push(matching(c, &modes, metrics));
-    out.push(match r.series.column("v_mps") {
-        Some(v) => corrugation(c, &modes, v.iter().fold(0.0f64, |a, &x| a.max(x.abs()))),
-        None => skipped("rail_corrugation_risk", "v_mps was not recorded".into()),
-    });
-    out.push(pressure(sc, &system, r));
-    out.push(unbalance(c, &system));
-    out
+    vec![
+        matching(c, &modes, metrics),
+        match r.series.column("v_mps") {
+            Some(v) => corrugation(c, &modes, v.iter().fold(0.0f64, |a, &x| a.max(x.abs()))),
+            None => skipped("rail_corrugation_risk", "v_mps was not recorded".into()),
+        },
+        pressure(sc, &system, r),
+        unbalance(c, &system),
+    ]
 }
 
 fn skipped(name: &'static str, why: String) -> Check {
