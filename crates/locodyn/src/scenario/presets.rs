@@ -225,6 +225,33 @@ impl Builder<'_> {
     }
 }
 
+impl Builder<'_> {
+    /// The pinion on the rotor meshing with `to` through the gear ratio (mesh stiffness and
+    /// damping at the driven side).
+    fn gear_mesh(&mut self, name: &str, to: &str) {
+        let ratio = Some(self.q("gear_ratio"));
+        self.spring(name, "rotor", to, "mesh_stiffness", "mesh_damping", ratio);
+    }
+
+    /// What every preset ends with: the axle between its two wheels, the wheelset mass where it
+    /// has one, the wheels, and the motor on the rotor.
+    fn axle_and_motor(&mut self, wheelset: bool, motor_ratio: Option<Q>) {
+        self.spring(
+            "axle",
+            "wheel1",
+            "wheel2",
+            "axle_stiffness",
+            "axle_damping",
+            None,
+        );
+        if wheelset {
+            self.wheelset();
+        }
+        self.wheels("wheel1", "wheel2", wheelset);
+        self.motor("rotor", motor_ratio);
+    }
+}
+
 fn build_seed000(b: &mut Builder) {
     b.node("rotor", b.q("rotor_inertia"));
     b.node("shaft1", b.q("hollow_shaft_part_inertia"));
@@ -255,16 +282,7 @@ fn build_seed000(b: &mut Builder) {
         "wheel_coupling_damping",
         None,
     );
-    b.spring(
-        "axle",
-        "wheel1",
-        "wheel2",
-        "axle_stiffness",
-        "axle_damping",
-        None,
-    );
-    b.wheels("wheel1", "wheel2", false);
-    b.motor("rotor", Some(b.q("gear_ratio")));
+    b.axle_and_motor(false, Some(b.q("gear_ratio")));
 }
 
 fn build_seed002(b: &mut Builder) {
@@ -273,14 +291,7 @@ fn build_seed002(b: &mut Builder) {
     // Wheel 1 carries the inner hollow shaft's other half.
     b.node("wheel1", b.q("wheel1_inertia"));
     b.node("wheel2", b.q("wheel2_inertia"));
-    b.spring(
-        "gear_mesh",
-        "rotor",
-        "gearwheel",
-        "mesh_stiffness",
-        "mesh_damping",
-        Some(b.q("gear_ratio")),
-    );
+    b.gear_mesh("gear_mesh", "gearwheel");
     b.spring(
         "k_beta",
         "gearwheel",
@@ -289,17 +300,7 @@ fn build_seed002(b: &mut Builder) {
         "k_beta_damping",
         None,
     );
-    b.spring(
-        "axle",
-        "wheel1",
-        "wheel2",
-        "axle_stiffness",
-        "axle_damping",
-        None,
-    );
-    b.wheelset();
-    b.wheels("wheel1", "wheel2", true);
-    b.motor("rotor", None);
+    b.axle_and_motor(true, None);
 }
 
 fn build_eu11(b: &mut Builder) {
@@ -307,14 +308,7 @@ fn build_eu11(b: &mut Builder) {
     b.node("gear", b.q("gear_inertia"));
     b.node("wheel1", b.q("wheel_inertia"));
     b.node("wheel2", b.q("wheel_inertia"));
-    b.spring(
-        "mesh",
-        "rotor",
-        "gear",
-        "mesh_stiffness",
-        "mesh_damping",
-        Some(b.q("gear_ratio")),
-    );
+    b.gear_mesh("mesh", "gear");
     b.spring(
         "coupling",
         "gear",
@@ -323,40 +317,15 @@ fn build_eu11(b: &mut Builder) {
         "coupling_damping",
         None,
     );
-    b.spring(
-        "axle",
-        "wheel1",
-        "wheel2",
-        "axle_stiffness",
-        "axle_damping",
-        None,
-    );
-    b.wheels("wheel1", "wheel2", false);
-    b.motor("rotor", None);
+    b.axle_and_motor(false, None);
 }
 
 fn build_nose(b: &mut Builder) {
     b.node("rotor", b.q("rotor_inertia"));
     b.node("wheel1", b.q("wheel_inertia"));
     b.node("wheel2", b.q("wheel_inertia"));
-    b.spring(
-        "gear_mesh",
-        "rotor",
-        "wheel1",
-        "mesh_stiffness",
-        "mesh_damping",
-        Some(b.q("gear_ratio")),
-    );
-    b.spring(
-        "axle",
-        "wheel1",
-        "wheel2",
-        "axle_stiffness",
-        "axle_damping",
-        None,
-    );
-    b.wheels("wheel1", "wheel2", false);
-    b.motor("rotor", None);
+    b.gear_mesh("gear_mesh", "wheel1");
+    b.axle_and_motor(false, None);
 }
 
 /// Expands the drive's presets into its element lists (the presets' elements first, then the

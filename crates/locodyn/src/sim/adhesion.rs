@@ -6,7 +6,7 @@
 //! PI slip-velocity controller whose torque never exceeds the demand; formulas in
 //! docs/models/control.md.
 
-use super::controller::{SensorSpec, Sensors, Transition};
+use super::controller::{change_state, ControllerState, SensorSpec, Sensors, Transition};
 
 /// What both controllers know of the drive they command.
 #[derive(Clone, Debug, PartialEq)]
@@ -94,6 +94,12 @@ impl AdhesionState {
     }
 }
 
+impl ControllerState for AdhesionState {
+    fn state_name(self) -> &'static str {
+        self.name()
+    }
+}
+
 /// A slope-seeking or maximum-adhesion controller at run time.
 #[derive(Clone, Debug)]
 pub struct AdhesionController {
@@ -174,15 +180,7 @@ impl AdhesionController {
     }
 
     fn go(&mut self, to: AdhesionState, t: f64, log: &mut Vec<Transition>) {
-        if to != self.state {
-            log.push(Transition {
-                time_s: t,
-                controller: self.spec.name.clone(),
-                from: self.state.name(),
-                to: to.name(),
-            });
-            self.state = to;
-        }
+        change_state(&mut self.state, to, t, &self.spec.name, log);
     }
 
     /// One sample at t with the state y.

@@ -13,6 +13,31 @@ pub struct Transition {
     pub to: &'static str,
 }
 
+/// A state of a controller, by the name its transitions are logged with.
+pub trait ControllerState: Copy + PartialEq {
+    fn state_name(self) -> &'static str;
+}
+
+/// Moves `state` to `to` at `time_s`, logging the change of controller `controller` if there
+/// is one.
+pub fn change_state<S: ControllerState>(
+    state: &mut S,
+    to: S,
+    time_s: f64,
+    controller: &str,
+    log: &mut Vec<Transition>,
+) {
+    if to != *state {
+        log.push(Transition {
+            time_s,
+            controller: controller.to_string(),
+            from: state.state_name(),
+            to: to.state_name(),
+        });
+        *state = to;
+    }
+}
+
 /// What a controller sees at a sample instant.
 #[derive(Clone, Copy, Debug)]
 pub struct Measurements {
@@ -365,15 +390,7 @@ impl SlipController {
     }
 
     fn go(&mut self, to: SlipState, time_s: f64, log: &mut Vec<Transition>) {
-        if to != self.state {
-            log.push(Transition {
-                time_s,
-                controller: self.spec.name.clone(),
-                from: self.state.name(),
-                to: to.name(),
-            });
-            self.state = to;
-        }
+        change_state(&mut self.state, to, time_s, &self.spec.name, log);
     }
 
     fn target(&self, stage: SlipState) -> f64 {
@@ -495,6 +512,18 @@ impl VehicleState {
 
     pub fn name(self) -> &'static str {
         Self::NAMES[self.code()]
+    }
+}
+
+impl ControllerState for VehicleState {
+    fn state_name(self) -> &'static str {
+        self.name()
+    }
+}
+
+impl ControllerState for SlipState {
+    fn state_name(self) -> &'static str {
+        self.name()
     }
 }
 
@@ -628,15 +657,7 @@ impl VehicleControl {
         } else {
             VehicleState::Traction
         };
-        if to != self.state {
-            log.push(Transition {
-                time_s: t,
-                controller: self.spec.name.clone(),
-                from: self.state.name(),
-                to: to.name(),
-            });
-            self.state = to;
-        }
+        change_state(&mut self.state, to, t, &self.spec.name, log);
     }
 }
 
