@@ -184,8 +184,48 @@ pub struct LoadTransfer {
     pub coupler_height_m: f64,
     /// ΔN of each wheel per N m of body moment [1/m].
     pub body_per_moment: Vec<f64>,
-    /// The bogie (a mass index) of each wheel and its ΔN per N m of that bogie's moment.
-    pub bogie_per_moment: Vec<Option<(usize, f64)>>,
+    /// The links between a mass and the body with their body moment per N of link force,
+    /// ±(h_l − h_cg) [m] (the sign of the force on the body).
+    pub body_links: Vec<(usize, f64)>,
+    /// Per wheel, the links between its bogie and the body with its ΔN per N of link force,
+    /// ∓h_l (x_ws − x̄_b)/Σ(x − x̄_b)²/n_wheels (the sign of the force on the bogie) [1].
+    pub bogie_links: Vec<Vec<(usize, f64)>>,
+}
+
+impl LoadTransfer {
+    /// The links of `links` between a mass and the body, with their moment arm about the
+    /// centre of gravity `cg_height_m`, signed by the force on the body.
+    pub fn body_links(links: &[Link], cg_height_m: f64) -> Vec<(usize, f64)> {
+        links
+            .iter()
+            .enumerate()
+            .filter_map(|(k, l)| {
+                let sign = match (l.from, l.to) {
+                    (_, End::Body) => 1.0,
+                    (End::Body, _) => -1.0,
+                    _ => return None,
+                };
+                Some((k, sign * (l.height_m - cg_height_m)))
+            })
+            .collect()
+    }
+
+    /// The links of `links` between mass `bogie` and the body, each with its ΔN per N of
+    /// force for a wheel of ΔN `per_moment` per N m of the bogie's moment.
+    pub fn bogie_links(links: &[Link], bogie: usize, per_moment: f64) -> Vec<(usize, f64)> {
+        links
+            .iter()
+            .enumerate()
+            .filter_map(|(k, l)| {
+                let sign = match (l.from, l.to) {
+                    (End::Mass(m), End::Body) if m == bogie => -1.0,
+                    (End::Body, End::Mass(m)) if m == bogie => 1.0,
+                    _ => return None,
+                };
+                Some((k, sign * l.height_m * per_moment))
+            })
+            .collect()
+    }
 }
 
 /// A wheel on the rail: its node's rotation drives the train through the contact.
@@ -375,13 +415,8 @@ impl Network {
     pub fn body_moment<S: Real>(&self, y: &[S], v: S) -> S {
         let mut m = S::zero();
         if let Some(tr) = &self.transfer {
-            for (k, l) in self.links.iter().enumerate() {
-                let sign = match (l.from, l.to) {
-                    (_, End::Body) => 1.0,
-                    (End::Body, _) => -1.0,
-                    _ => continue,
-                };
-                m += self.link_force(k, y, v).0 * (sign * (l.height_m - tr.cg_height_m));
+            for &(k, arm) in &tr.body_links {
+                m += self.link_force(k, y, v).0 * arm;
             }
         }
         m
@@ -395,15 +430,8 @@ impl Network {
             return S::zero();
         };
         let mut dn = body_moment * tr.body_per_moment[k];
-        if let Some((bogie, per_moment)) = tr.bogie_per_moment[k] {
-            for (j, l) in self.links.iter().enumerate() {
-                let sign = match (l.from, l.to) {
-                    (End::Mass(m), End::Body) if m == bogie => -1.0,
-                    (End::Body, End::Mass(m)) if m == bogie => 1.0,
-                    _ => continue,
-                };
-                dn += self.link_force(j, y, v).0 * (sign * l.height_m * per_moment);
-            }
+        for &(j, per_force) in &tr.bogie_links[k] {
+            dn += self.link_force(j, y, v).0 * per_force;
         }
         dn
     }

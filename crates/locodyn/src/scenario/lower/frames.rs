@@ -316,11 +316,15 @@ pub(super) fn build_load_transfer(
                             .find(|s| s.drive == k && s.mass == b)
                             .expect("every bogie is a support");
                         body.push((s.x_m - mean) / s2 * share / under.len() as f64);
-                        bogie.push(Some((b, (x_ws - xb) / sb * share)));
+                        bogie.push(LoadTransfer::bogie_links(
+                            &d.links,
+                            b,
+                            (x_ws - xb) / sb * share,
+                        ));
                     }
                     None => {
                         body.push((x_ws - mean) / s2 * share);
-                        bogie.push(None);
+                        bogie.push(Vec::new());
                     }
                 }
             }
@@ -328,7 +332,8 @@ pub(super) fn build_load_transfer(
                 cg_height_m: h.cg_m,
                 coupler_height_m: h.couplers_m,
                 body_per_moment: body,
-                bogie_per_moment: bogie,
+                body_links: LoadTransfer::body_links(&d.links, h.cg_m),
+                bogie_links: bogie,
             });
         }
     }
