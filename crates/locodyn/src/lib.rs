@@ -8,6 +8,7 @@
 pub mod analysis;
 pub mod contact;
 pub mod coupler;
+pub mod curving;
 pub mod interp;
 pub mod irregularity;
 pub mod mechanics;

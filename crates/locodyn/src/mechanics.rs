@@ -23,7 +23,8 @@
 //! dissipation c θ̇² per spring, c δ̇² per link and F_w (ω r − v_w) per wheel; motor work T ω,
 //! drawn from the motor's electrical input less its losses.
 
-use crate::contact::{AxleRole, ContactLaw, RailCondition};
+use crate::contact::{ContactLaw, ContactPlace, RailCondition};
+use crate::curving::{Curving, WheelCurving};
 use crate::motor::{MotorModel, MotorOutput};
 use crate::vertical::{RailSide, VerticalTrack};
 
@@ -247,6 +248,22 @@ pub struct Wheel {
     /// The amplitude of the drive coupling's unbalanced force as a share of the static load
     /// (seed-001 eq. 3, |F_R| ≤ 0.005 Q_s), 0 without.
     pub unbalance: f64,
+    /// The wheel's axle, numbered from 0 over all drives ([`axle_groups`]).
+    pub axle: usize,
+}
+
+/// The axles (wheelsets) of a drive's wheels: each wheelset mass with wheels is one, in the
+/// mass order, and the wheels on the body make one more (a drive without masses has one
+/// axle). Axles are numbered over the drives in their order, from 1 in signals and tables.
+pub fn axle_groups(wheels: &[Wheel], masses: usize) -> Vec<Vec<usize>> {
+    let on = |m: Option<usize>| -> Vec<usize> {
+        (0..wheels.len()).filter(|&k| wheels[k].mass == m).collect()
+    };
+    (0..masses)
+        .map(|m| on(Some(m)))
+        .chain(std::iter::once(on(None)))
+        .filter(|g| !g.is_empty())
+        .collect()
 }
 
 /// A motor: torque on a node through a ratio (T_node = ratio × T_motor, ω_motor = ratio ×
@@ -315,14 +332,35 @@ pub struct Network {
     pub motor0: usize,
 }
 
-/// Where and when the wheels run: time, the train's front position, the rail condition and
-/// the line.
+/// Where and when the wheels run: time, the train's front position, the rail condition, the
+/// line, and the curving effects with the (lagged) traction force of the vehicle they read
+/// their tables at.
 #[derive(Clone, Copy)]
 pub struct WheelSite<'a> {
     pub t: f64,
     pub x_m: f64,
     pub rail: &'a RailCondition,
     pub track: &'a Track,
+    pub curving: Option<&'a Curving>,
+    pub traction_force_n: f64,
+    pub g: f64,
+}
+
+/// A wheel's contact at one instant.
+#[derive(Clone, Copy, Debug)]
+pub struct WheelContact<S> {
+    /// Creep force in rolling direction on the wheel's axle [N], forward positive.
+    pub force: S,
+    /// Longitudinal slip velocity Ω R − v_rail [m/s].
+    pub slip: S,
+    /// The torque arm on the wheel's node, its rolling radius R_wh + ΔR_wh [m].
+    pub rolling_radius_m: f64,
+    /// v_rail − v_axle [m/s]: the speed at which the force works on the wheelset's yaw.
+    pub yaw_speed: S,
+    /// The lateral creep force [N], with the lateral slip velocity Δv_y.
+    pub lateral_force: S,
+    /// The lateral slip velocity Δv_y = Δφ_z v [m/s] (seed 000 eq. 7).
+    pub lateral_slip: S,
 }
 
 /// Powers of a network at one instant, for the energy ledger [W].
@@ -342,6 +380,11 @@ pub struct NetworkPowers<S> {
     pub track_input: S,
     /// Taken up by the vertical model's contacts and dissipated by its suspensions.
     pub vertical_absorbed: S,
+    /// The wheels' creep forces, summed (the vehicle's traction at its wheels from this drive).
+    pub wheel_force: S,
+    /// Σ F (v_rail − v_axle): the work rate of the creep forces on the wheelsets' yaw in a
+    /// curve ([`crate::curving`]).
+    pub curving_yaw: S,
 }
 
 impl Network {
@@ -541,28 +584,82 @@ impl Network {
         v: S,
         site: WheelSite,
         body_moment: S,
-    ) -> (S, S) {
+    ) -> WheelContact<S> {
         self.creep_force(k, y, v, site, self.wheel_load(k, y, v, site, body_moment))
     }
 
-    /// Creep force of wheel k [N] and its slip velocity [m/s] at the given wheel load.
+    /// Where wheel k's contact is for the rail condition at a point of curvature κ.
     #[inline]
-    fn creep_force<S: Real>(&self, k: usize, y: &[S], v: S, site: WheelSite, load_n: S) -> (S, S) {
+    fn contact_place(&self, k: usize, rail: &RailCondition, curvature: f64) -> ContactPlace {
+        let w = &self.wheels[k];
+        ContactPlace {
+            axle: w.axle,
+            role: rail.role(w.leading, w.axle),
+            outer: w.side.outer(curvature),
+        }
+    }
+
+    /// The factor of the rail condition on wheel k's friction with the train's front at x.
+    pub fn friction_factor(
+        &self,
+        k: usize,
+        t: f64,
+        x_m: f64,
+        rail: &RailCondition,
+        track: &Track,
+    ) -> f64 {
+        let xw = x_m - self.wheels[k].offset_m;
+        let kappa = track.curvature(xw);
+        rail.factor(t, xw, self.contact_place(k, rail, kappa), kappa)
+    }
+
+    /// Creep force of wheel k, its slip velocity, rolling radius and yaw speed at the given
+    /// wheel load; in a curve with the curving effects of [`crate::curving`].
+    #[inline]
+    fn creep_force<S: Real>(
+        &self,
+        k: usize,
+        y: &[S],
+        v: S,
+        site: WheelSite,
+        load_n: S,
+    ) -> WheelContact<S> {
         let w = &self.wheels[k];
         let axle = self.axle_speed(k, y, v);
-        let slip = y[self.omega0 + w.node] * w.radius_m - axle;
         let xw = site.x_m - w.offset_m;
-        let role = if w.leading {
-            AxleRole::Leading
-        } else {
-            AxleRole::Trailing
+        let curve = site.track.curve_site(xw);
+        let place = self.contact_place(k, site.rail, curve.curvature);
+        let factor = site.rail.factor(site.t, xw, place, curve.curvature);
+        let c = match site.curving {
+            Some(cv) => cv.wheel(
+                w.axle,
+                place.outer,
+                curve,
+                axle.re(),
+                site.traction_force_n,
+                site.g,
+            ),
+            None => WheelCurving::NONE,
         };
-        let factor = site.rail.factor(site.t, xw, role, site.track.curvature(xw));
-        let force = match &self.contact {
-            Some(c) => c.longitudinal(load_n, slip, axle, factor),
-            None => S::zero(),
+        let rolling_radius_m = w.radius_m + c.radius_change_m;
+        let rail_speed = axle * c.rail_speed_ratio;
+        let slip = y[self.omega0 + w.node] * rolling_radius_m - rail_speed;
+        let lateral_slip = axle * c.misalignment_rad;
+        let (force, lateral_force) = match &self.contact {
+            Some(law) if c.misalignment_rad != 0.0 => {
+                law.rolling_direction(load_n, slip, lateral_slip, axle, factor)
+            }
+            Some(law) => (law.longitudinal(load_n, slip, axle, factor), S::zero()),
+            None => (S::zero(), S::zero()),
         };
-        (force, slip)
+        WheelContact {
+            force,
+            slip,
+            rolling_radius_m,
+            yaw_speed: rail_speed - axle,
+            lateral_force,
+            lateral_slip,
+        }
     }
 
     /// Writes the network's derivatives into dy and returns the force on the vehicle's body
@@ -596,6 +693,8 @@ impl Network {
             contact: S::zero(),
             track_input: S::zero(),
             vertical_absorbed: S::zero(),
+            wheel_force: S::zero(),
+            curving_yaw: S::zero(),
         };
         for (k, s) in self.springs.iter().enumerate() {
             let (torque, rate, dissipation) = self.spring_torque(k, y);
@@ -639,13 +738,16 @@ impl Network {
                 }
                 None => quasi_static,
             };
-            let (f, slip) = self.creep_force(k, y, v, site, load);
-            dy[self.omega0 + w.node] -= f * w.radius_m;
+            let c = self.creep_force(k, y, v, site, load);
+            let f = c.force;
+            dy[self.omega0 + w.node] -= f * c.rolling_radius_m;
             match w.mass {
                 Some(m) => dy[self.mass0 + m] += f,
                 None => p.traction_force += f,
             }
-            p.contact += f * slip;
+            p.contact += f * c.slip;
+            p.wheel_force += f;
+            p.curving_yaw += f * c.yaw_speed;
         }
         for (j, pm) in self.motors.iter().enumerate() {
             let n = pm.motor.model.state_count();

@@ -62,6 +62,7 @@ pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
             "coupler_work_j": l.coupler_work_j,
             "track_input_work_j": l.track_input_work_j,
             "vertical_absorbed_j": l.vertical_absorbed_j,
+            "curving_yaw_work_j": l.curving_yaw_work_j,
             "residual_j": l.residual_j,
             "gravity_work_plus_potential_change_j": l.gravity_consistency_j,
         },

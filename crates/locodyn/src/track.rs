@@ -227,6 +227,29 @@ impl Track {
         }
     }
 
+    /// Curvature, fraction of the curve's full curvature (1 in the full curve, growing through
+    /// its transitions) and cant at x, for the curving effects.
+    #[inline]
+    pub fn curve_site(&self, x: f64) -> crate::curving::CurveSite {
+        match self.curve_piece(x) {
+            None => crate::curving::CurveSite {
+                curvature: 0.0,
+                fraction: 0.0,
+                cant_m: 0.0,
+            },
+            Some((xa, xb, ka, kb, ca, cb)) => {
+                let w = if xb > xa { (x - xa) / (xb - xa) } else { 1.0 };
+                let k = ka + (kb - ka) * w;
+                let full = ka.abs().max(kb.abs());
+                crate::curving::CurveSite {
+                    curvature: k,
+                    fraction: if full > 0.0 { k.abs() / full } else { 0.0 },
+                    cant_m: ca + (cb - ca) * w,
+                }
+            }
+        }
+    }
+
     /// Cant at x [m].
     #[inline]
     pub fn cant(&self, x: f64) -> f64 {

@@ -16,7 +16,7 @@
 //! its breakaway resistance creeps at v = v_0 atanh(F/R), a few mm/s, instead of the set-valued
 //! static friction, and the right-hand side stays Lipschitz for the implicit solvers.
 
-use crate::contact::{AdhesionLaw, AxleRole, PeakTable, RailCondition};
+use crate::contact::{AdhesionLaw, ContactPlace, PeakTable, RailCondition};
 use crate::real::{min, Real};
 use crate::resistance::{Resistance, StartingResistance};
 use crate::track::{CurveResistance, Track};
@@ -155,6 +155,9 @@ pub struct PointMassTrain {
     /// Speed scale v_0 of the standstill regularisation σ(v) = tanh(v/v_0) [m/s].
     pub standstill_speed_mps: f64,
     pub rail: RailCondition,
+    /// The number (0-based) of each vehicle's first adhesion-limited axle, counted over the
+    /// traction units front to back, for the rail condition's per-axle effects.
+    first_axle: Vec<usize>,
 }
 
 impl PointMassTrain {
@@ -167,12 +170,20 @@ impl PointMassTrain {
         rail: RailCondition,
     ) -> PointMassTrain {
         let mut offsets_m = Vec::with_capacity(vehicles.len());
-        let mut off = 0.0;
+        let mut first_axle = Vec::with_capacity(vehicles.len());
+        let (mut off, mut axles) = (0.0, 0);
         for v in &vehicles {
             offsets_m.push(off);
             off += v.length_m;
+            first_axle.push(axles);
+            axles += v
+                .traction
+                .as_ref()
+                .and_then(|t| t.adhesion.as_ref())
+                .map_or(0, |a| a.axles);
         }
         PointMassTrain {
+            first_axle,
             total_mass_kg: vehicles.iter().map(|v| v.mass_kg).sum(),
             effective_mass_kg: vehicles
                 .iter()
@@ -199,12 +210,13 @@ impl PointMassTrain {
         let mut factors = 0.0;
         for j in 0..adh.axles {
             let xa = front - veh.length_m * (j as f64 + 0.5) / adh.axles as f64;
-            let role = if i == 0 && j == 0 {
-                AxleRole::Leading
-            } else {
-                AxleRole::Trailing
+            let axle = self.first_axle[i] + j;
+            let place = ContactPlace {
+                axle,
+                role: self.rail.role(i == 0 && j == 0, axle),
+                outer: None,
             };
-            factors += self.rail.factor(t, xa, role, self.track.curvature(xa));
+            factors += self.rail.factor(t, xa, place, self.track.curvature(xa));
         }
         Some(adh.law.mu(v) * (per_axle * factors))
     }

@@ -142,6 +142,7 @@ expect_consts! {
     RATIO = Dim::NONE, "1", "dimensionless number";
     GRADIENT = Dim::NONE, "1 (rise over run; write \"6 permille\" or \"0.6 %\")", "gradient";
     LENGTH = Dim::LENGTH, "m", "length";
+    ANGLE = Dim::ANGLE, "rad", "angle";
     MASS = Dim::MASS, "kg", "mass";
     TIME = Dim::TIME, "s", "time";
     SPEED = Dim::SPEED, "m/s", "speed";

@@ -116,6 +116,23 @@ pub enum RailSide {
     Centre,
 }
 
+impl RailSide {
+    /// Whether a wheel on this side runs on the outer rail of a curve of signed curvature κ
+    /// (positive to the right: the left rail is outer); None for a centre wheel, which stands
+    /// for both, or on straight track.
+    #[inline]
+    pub fn outer(self, curvature: f64) -> Option<bool> {
+        if curvature == 0.0 {
+            return None;
+        }
+        match self {
+            RailSide::Left => Some(curvature > 0.0),
+            RailSide::Right => Some(curvature < 0.0),
+            RailSide::Centre => None,
+        }
+    }
+}
+
 /// The vertical irregularity of both rails along the line, sampled at a fixed spacing from
 /// `start_m`: left rail η_v + η_c/2, right rail η_v − η_c/2 (vertical profile η_v, cross level
 /// η_c); zero outside the record. Interpolated by cubic Hermite segments with central-difference

@@ -176,17 +176,8 @@ fn utilisation(
             for &w in wheels {
                 let wheel = &net.wheels[w];
                 let load = col(&format!("{}_load_n", wheel.name)).map_or(wheel.load_n, |q| q[i]);
-                let xw = front - wheel.offset_m;
-                let role = if wheel.leading {
-                    crate::contact::AxleRole::Leading
-                } else {
-                    crate::contact::AxleRole::Trailing
-                };
                 let factor =
-                    system
-                        .train
-                        .rail
-                        .factor(t[i], xw, role, system.train.track.curvature(xw));
+                    net.friction_factor(w, t[i], front, &system.train.rail, &system.train.track);
                 if load > 0.0 {
                     avail += load * contact.peak_force_over_load(load, v) * factor;
                 }

@@ -14,7 +14,7 @@ pub use hertz::{ContactGeometry, HertzContact, Material, Patch};
 pub use kalker::KalkerCoefficients;
 pub use laws::AdhesionLaw;
 pub use polach::{PatchStiffness, Polach, PolachParameters};
-pub use rail::{AxleRole, RailCondition};
+pub use rail::{AxleRole, ContactPlace, RailCondition};
 
 /// One evaluated point of an adhesion-creep curve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -106,6 +106,50 @@ impl ContactLaw {
                 }
             }
             ContactLaw::Curve(c) => c.mu(slip_velocity) * mu_scale * wheel_load_n,
+        }
+    }
+
+    /// The creep forces in rolling direction and laterally [N] with a lateral slip velocity w_y
+    /// beside w_x (seed 000 eqs. 5-6): for a curve T = μ(|w|) N w_x/|w| (eq. 6 with
+    /// cos(arctan(w_y/w_x)) written as w_x/|w|, so that the sign of w_x survives) and
+    /// μ(|w|) N w_y/|w|, for Polach [`Polach::rolling_direction`]. Exactly
+    /// ([`ContactLaw::longitudinal`], 0) at w_y = 0.
+    #[inline]
+    pub fn rolling_direction<S: crate::real::Real>(
+        &self,
+        wheel_load_n: S,
+        slip_x: S,
+        slip_y: S,
+        speed: S,
+        mu_scale: f64,
+    ) -> (S, S) {
+        if slip_y.re() == 0.0 {
+            return (
+                self.longitudinal(wheel_load_n, slip_x, speed, mu_scale),
+                S::zero(),
+            );
+        }
+        match self {
+            ContactLaw::Polach {
+                model,
+                hertz,
+                reference_load_n,
+            } => {
+                if hertz.is_some() && wheel_load_n.re() > 0.0 {
+                    let r = (wheel_load_n.re() / reference_load_n).cbrt();
+                    let mut m = *model;
+                    m.patch.a_m *= r;
+                    m.patch.b_m *= r;
+                    m.rolling_direction(wheel_load_n, slip_x, slip_y, speed, mu_scale)
+                } else {
+                    model.rolling_direction(wheel_load_n, slip_x, slip_y, speed, mu_scale)
+                }
+            }
+            ContactLaw::Curve(c) => {
+                let w = (slip_x * slip_x + slip_y * slip_y).sqrt();
+                let f = c.mu(w) * mu_scale * wheel_load_n;
+                (f * (slip_x / w), f * (slip_y / w))
+            }
         }
     }
 

@@ -156,6 +156,43 @@ impl Polach {
         }
     }
 
+    /// The creep forces in rolling direction and laterally [N] with a lateral slip velocity w_y
+    /// beside the longitudinal w_x (no spin): creeps s = w/v_ref, the combined creep s_c = |s| with
+    /// c_jj = sqrt((c11 s_x/s_c)² + (c22 s_y/s_c)²) in ε, μ at the resultant slip velocity
+    /// |w| = sqrt(w_x² + w_y²) (seed 000 eq. 5), and the resultant split as F s_x/s_c
+    /// and F s_y/s_c (reference §1.1-1.2, [`Polach::combined`] without spin). Exactly
+    /// ([`Polach::longitudinal`], 0) at w_y = 0.
+    #[inline]
+    pub fn rolling_direction<S: Real>(
+        &self,
+        wheel_load_n: S,
+        slip_x: S,
+        slip_y: S,
+        speed: S,
+        mu_scale: f64,
+    ) -> (S, S) {
+        if slip_y.re() == 0.0 {
+            return (
+                self.longitudinal(wheel_load_n, slip_x, speed, mu_scale),
+                S::zero(),
+            );
+        }
+        if wheel_load_n.re() <= 0.0 {
+            return (S::zero(), S::zero());
+        }
+        let v_ref = reference_speed(speed, self.regularisation_speed_mps);
+        let w = (slip_x * slip_x + slip_y * slip_y).sqrt();
+        let mu = self.params.friction(w) * mu_scale;
+        let p = &self.patch;
+        let (cos_x, cos_y) = (slip_x / w, slip_y / w);
+        let cjj = ((cos_x * p.c11).powi(2) + (cos_y * p.c22).powi(2)).sqrt();
+        let eps =
+            (w / v_ref) * cjj * (p.shear_modulus_pa * std::f64::consts::PI * p.a_m * p.b_m / 4.0)
+                / (wheel_load_n * mu);
+        let f = shape(eps, self.params.k_a, self.params.k_s) * wheel_load_n * mu;
+        (f * cos_x, f * cos_y)
+    }
+
     /// Longitudinal and lateral creep forces [N] for creeps s_x, s_y, spin ψ [1/m] and the
     /// absolute slip velocity w [m/s] at which μ is taken (reference §1.1, §1.2).
     pub fn combined(
@@ -375,5 +412,37 @@ mod tests {
         let slope = p.patch.shear_modulus_pa * p.patch.a_m * p.patch.b_m * p.patch.c22;
         // Small creep: F -> G a b c22 s (k_A + k_S)/2, the reduced Kalker slope.
         assert_relative_eq!(fy, slope * 1e-5 * (1.0 + 0.4) / 2.0, max_relative = 1e-3);
+    }
+
+    /// Seed 000 eq. 6 with Polach's law: w_y = 0 gives `longitudinal` exactly; with w_y the
+    /// forces equal `combined` without spin at the same creeps and resultant slip velocity.
+    #[test]
+    fn rolling_direction_reduces_and_agrees_with_combined() {
+        let p = Polach {
+            params: PolachParameters::DRY,
+            patch: PatchStiffness {
+                a_m: 6e-3,
+                b_m: 6e-3,
+                shear_modulus_pa: 8e10,
+                c11: 4.12,
+                c22: 3.67,
+                c23: 1.47,
+            },
+            regularisation_speed_mps: 0.5,
+        };
+        let (q, v) = (100e3, 10.0);
+        for wx in [-0.3, -0.01, 0.0, 0.02, 0.5] {
+            let (fx, fy) = p.rolling_direction(q, wx, 0.0, v, 0.8);
+            assert_eq!(fx, p.longitudinal(q, wx, v, 0.8));
+            assert_eq!(fy, 0.0);
+            let wy = 0.05;
+            let (fx, fy) = p.rolling_direction(q, wx, wy, v, 0.8);
+            let w: f64 = (wx * wx + wy * wy).sqrt();
+            let (cx, cy) = p.combined(q, wx / v, wy / v, 0.0, w, 0.8);
+            assert_relative_eq!(fx, cx, max_relative = 1e-12, epsilon = 1e-9);
+            assert_relative_eq!(fy, cy, max_relative = 1e-12);
+            // The resultant is limited by μ(|w|) Q and the rolling-direction part by less.
+            assert!(fx.abs() <= p.longitudinal(q, w, v, 0.8) + 1e-9);
+        }
     }
 }

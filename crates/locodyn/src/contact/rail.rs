@@ -2,14 +2,18 @@
 //!
 //! A scenario gives the nominal friction level μ0 of the line and then time windows and zones
 //! along the line that set another level (an absolute μ0, a scale, or a named condition), each
-//! with ramps; per-axle effects follow seed 000 §4: the cleaning effect of the axles ahead, which
-//! gives the trailing axles better adhesion than the first (ratio 1.22 on straight track, 1.0 in
-//! curves where the running lines differ), and flange lubrication of the leading axle when the
-//! radius falls below a threshold (ratio 0.7 below 3000 m).
+//! with ramps and, optionally, for some axles only (seed 000 waters its first axle); per-axle
+//! effects follow seed 000 §4: the cleaning effect of the axles ahead, which gives the trailing
+//! axles better adhesion than the first (ratio 1.22 on straight track); in curves the running
+//! lines of a bogie's wheelsets differ, so the first bogie's trailing axles lose it (ratio 1.0)
+//! while the axles behind the first bogie still run on cleaned rail; and flange lubrication of
+//! the leading axle when the radius falls below a threshold (ratio 0.7 below 3000 m), on the
+//! whole wheelset as in seed 000's run or on its outer wheel only.
 //!
 //! factor(t, x, axle) = w(t) · z(x) · c(axle, κ) · l(axle, κ), where w and z are 1 outside the
-//! windows and zones and ramp linearly to and from their level; the contact laws multiply their
-//! μ0 (Polach, tabulated curves) or μ(V) (empirical laws) by it.
+//! windows and zones (and for the axles they leave out) and ramp linearly to and from their
+//! level; the contact laws multiply their μ0 (Polach, tabulated curves) or μ(V) (empirical
+//! laws) by it.
 
 /// A named rail condition and its friction relative to dry rail.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,9 +61,20 @@ pub struct Stretch {
     pub ramp: f64,
     /// Friction level inside, relative to the nominal μ0.
     pub factor: f64,
+    /// The axles it acts on, bit i for axle i + 1 ([`Stretch::ALL_AXLES`] for every axle).
+    pub axles: u64,
 }
 
 impl Stretch {
+    /// The mask of a stretch that acts on every axle.
+    pub const ALL_AXLES: u64 = u64::MAX;
+
+    /// Whether it acts on axle `axle` (0-based; axles beyond 64 only under a stretch for all).
+    #[inline]
+    pub fn acts_on(&self, axle: usize) -> bool {
+        self.axles == Self::ALL_AXLES || (axle < 64 && self.axles & (1 << axle) != 0)
+    }
+
     /// 1 outside, `factor` inside, linear over [from, from + ramp] and [to, to + ramp].
     #[inline]
     pub fn level(&self, s: f64) -> f64 {
@@ -90,6 +105,9 @@ impl Stretch {
 pub struct FlangeLubrication {
     pub below_radius_m: f64,
     pub ratio: f64,
+    /// Only the outer wheel's contact (the wheel that runs in the flange), else both wheels
+    /// (seed 000 applies its ratio to the whole first wheelset).
+    pub outer_wheel_only: bool,
 }
 
 /// Where an axle is in the train, for the per-axle effects.
@@ -97,8 +115,21 @@ pub struct FlangeLubrication {
 pub enum AxleRole {
     /// The first axle of the train: it meets the rail as it is.
     Leading,
-    /// Any axle behind it: the rail is cleaned by the axles ahead.
-    Trailing,
+    /// A trailing axle of the first bogie: on straight track it runs on the line the leading
+    /// axle cleaned, in curves on a line of its own.
+    FirstBogie,
+    /// An axle behind the first bogie: on rail cleaned by the axles ahead, also in curves.
+    Behind,
+}
+
+/// Where a contact is for the rail condition: its axle (0-based, the axle numbering of the
+/// signals), the axle's role, and on a curve whether it runs on the outer rail (None for a
+/// contact that stands for both wheels of its axle).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactPlace {
+    pub axle: usize,
+    pub role: AxleRole,
+    pub outer: Option<bool>,
 }
 
 /// The rail condition of a scenario.
@@ -113,6 +144,8 @@ pub struct RailCondition {
     /// μ(trailing)/μ(leading) in curves.
     pub cleaning_ratio_in_curves: f64,
     pub flange_lubrication: Option<FlangeLubrication>,
+    /// The number of axles of the first bogie (axles 1 to n, the leading one among them).
+    pub first_bogie_axles: usize,
 }
 
 impl Default for RailCondition {
@@ -124,34 +157,47 @@ impl Default for RailCondition {
             cleaning_ratio: 1.0,
             cleaning_ratio_in_curves: 1.0,
             flange_lubrication: None,
+            first_bogie_axles: 2,
         }
     }
 }
 
 impl RailCondition {
-    /// The factor on the nominal friction at time t for an axle at position x on track of
-    /// curvature κ [1/m].
+    /// The role of axle `axle` (0-based): the train's leading axle, a trailing axle of the
+    /// first bogie, or one behind it.
+    pub fn role(&self, leading: bool, axle: usize) -> AxleRole {
+        if leading {
+            AxleRole::Leading
+        } else if axle < self.first_bogie_axles {
+            AxleRole::FirstBogie
+        } else {
+            AxleRole::Behind
+        }
+    }
+
+    /// The factor on the nominal friction at time t for a contact at position x on track of
+    /// curvature κ.
     #[inline]
-    pub fn factor(&self, t: f64, x: f64, role: AxleRole, curvature: f64) -> f64 {
+    pub fn factor(&self, t: f64, x: f64, place: ContactPlace, curvature: f64) -> f64 {
         let mut f = 1.0;
         for w in &self.windows {
-            f *= w.level(t);
+            if w.acts_on(place.axle) {
+                f *= w.level(t);
+            }
         }
         for z in &self.zones {
-            f *= z.level(x);
+            if z.acts_on(place.axle) {
+                f *= z.level(x);
+            }
         }
         let in_curve = curvature != 0.0;
-        match role {
-            AxleRole::Trailing => {
-                f *= if in_curve {
-                    self.cleaning_ratio_in_curves
-                } else {
-                    self.cleaning_ratio
-                }
-            }
+        match place.role {
+            AxleRole::FirstBogie if in_curve => f *= self.cleaning_ratio_in_curves,
+            AxleRole::FirstBogie | AxleRole::Behind => f *= self.cleaning_ratio,
             AxleRole::Leading => {
                 if let Some(fl) = self.flange_lubrication {
-                    if in_curve && 1.0 / curvature.abs() < fl.below_radius_m {
+                    let in_flange = in_curve && 1.0 / curvature.abs() < fl.below_radius_m;
+                    if in_flange && (!fl.outer_wheel_only || place.outer == Some(true)) {
                         f *= fl.ratio;
                     }
                 }
@@ -181,10 +227,11 @@ mod tests {
                 to: 4.0,
                 ramp: 0.05,
                 factor: 0.25 / 0.40,
+                axles: Stretch::ALL_AXLES,
             }],
             ..RailCondition::default()
         };
-        let mu = |t: f64| r.nominal_mu0 * r.factor(t, 0.0, AxleRole::Leading, 0.0);
+        let mu = |t: f64| r.nominal_mu0 * r.factor(t, 0.0, LEAD, 0.0);
         assert_relative_eq!(mu(1.99), 0.40);
         assert_relative_eq!(mu(2.025), 0.325, max_relative = 1e-12);
         assert_relative_eq!(mu(2.05), 0.25, max_relative = 1e-12);
@@ -194,24 +241,71 @@ mod tests {
         assert_eq!(r.time_breakpoints(), vec![2.0, 2.05, 4.0, 4.05]);
     }
 
-    /// Seed 000: trailing axles 1.22 better on straight track, equal in curves; the leading
-    /// axle in the flange (lubricated) below 3000 m: 0.7.
+    const LEAD: ContactPlace = ContactPlace {
+        axle: 0,
+        role: AxleRole::Leading,
+        outer: None,
+    };
+
+    fn place(axle: usize, role: AxleRole, outer: Option<bool>) -> ContactPlace {
+        ContactPlace { axle, role, outer }
+    }
+
+    /// Seed 000: trailing axles 1.22 better on straight track; in curves the first bogie's
+    /// second axle loses it, the axles behind keep it; the leading axle in the flange
+    /// (lubricated) below 3000 m: 0.7, on both wheels or on the outer one only.
     #[test]
     fn per_axle_effects_of_seed000() {
-        let r = RailCondition {
+        let mut r = RailCondition {
             cleaning_ratio: 1.22,
             cleaning_ratio_in_curves: 1.0,
             flange_lubrication: Some(FlangeLubrication {
                 below_radius_m: 3000.0,
                 ratio: 0.7,
+                outer_wheel_only: false,
             }),
             ..RailCondition::default()
         };
-        assert_eq!(r.factor(0.0, 0.0, AxleRole::Trailing, 0.0), 1.22);
-        assert_eq!(r.factor(0.0, 0.0, AxleRole::Trailing, 1.0 / 300.0), 1.0);
-        assert_eq!(r.factor(0.0, 0.0, AxleRole::Leading, 1.0 / 300.0), 0.7);
-        assert_eq!(r.factor(0.0, 0.0, AxleRole::Leading, -1.0 / 4000.0), 1.0);
-        assert_eq!(r.factor(0.0, 0.0, AxleRole::Leading, 0.0), 1.0);
+        let second = place(1, r.role(false, 1), None);
+        let third = place(2, r.role(false, 2), None);
+        assert_eq!(second.role, AxleRole::FirstBogie);
+        assert_eq!(third.role, AxleRole::Behind);
+        assert_eq!(r.factor(0.0, 0.0, second, 0.0), 1.22);
+        assert_eq!(r.factor(0.0, 0.0, second, 1.0 / 300.0), 1.0);
+        assert_eq!(r.factor(0.0, 0.0, third, 0.0), 1.22);
+        assert_eq!(r.factor(0.0, 0.0, third, 1.0 / 300.0), 1.22);
+        assert_eq!(r.factor(0.0, 0.0, LEAD, 1.0 / 300.0), 0.7);
+        assert_eq!(r.factor(0.0, 0.0, LEAD, -1.0 / 4000.0), 1.0);
+        assert_eq!(r.factor(0.0, 0.0, LEAD, 0.0), 1.0);
+        r.flange_lubrication.as_mut().unwrap().outer_wheel_only = true;
+        let outer = place(0, AxleRole::Leading, Some(true));
+        let inner = place(0, AxleRole::Leading, Some(false));
+        assert_eq!(r.factor(0.0, 0.0, outer, 1.0 / 300.0), 0.7);
+        assert_eq!(r.factor(0.0, 0.0, inner, 1.0 / 300.0), 1.0);
+    }
+
+    /// A window for axle 1 only (seed 000 waters its first axle) leaves axle 2 dry.
+    #[test]
+    fn stretches_for_some_axles_only() {
+        let r = RailCondition {
+            windows: vec![Stretch {
+                from: 1.0,
+                to: 5.0,
+                ramp: 0.0,
+                factor: 0.5,
+                axles: 1,
+            }],
+            ..RailCondition::default()
+        };
+        assert_eq!(r.factor(2.0, 0.0, LEAD, 0.0), 0.5);
+        assert_eq!(
+            r.factor(2.0, 0.0, place(1, AxleRole::Behind, None), 0.0),
+            1.0
+        );
+        assert_eq!(
+            r.factor(2.0, 0.0, place(70, AxleRole::Behind, None), 0.0),
+            1.0
+        );
     }
 
     #[test]
@@ -222,24 +316,23 @@ mod tests {
                 to: 20.0,
                 ramp: 0.0,
                 factor: 0.5,
+                axles: Stretch::ALL_AXLES,
             }],
             zones: vec![Stretch {
                 from: 100.0,
                 to: 200.0,
                 ramp: 10.0,
                 factor: CONDITIONS[1].factor,
+                axles: Stretch::ALL_AXLES,
             }],
             ..RailCondition::default()
         };
         assert_relative_eq!(
-            r.factor(0.0, 105.0, AxleRole::Leading, 0.0),
+            r.factor(0.0, 105.0, LEAD, 0.0),
             1.0 + (0.30 / 0.55 - 1.0) * 0.5
         );
-        assert_relative_eq!(
-            r.factor(15.0, 150.0, AxleRole::Leading, 0.0),
-            0.5 * 0.30 / 0.55
-        );
-        assert_eq!(r.factor(15.0, 250.0, AxleRole::Leading, 0.0), 0.5);
-        assert_eq!(r.factor(20.0 + 1e-9, 250.0, AxleRole::Leading, 0.0), 1.0);
+        assert_relative_eq!(r.factor(15.0, 150.0, LEAD, 0.0), 0.5 * 0.30 / 0.55);
+        assert_eq!(r.factor(15.0, 250.0, LEAD, 0.0), 0.5);
+        assert_eq!(r.factor(20.0 + 1e-9, 250.0, LEAD, 0.0), 1.0);
     }
 }

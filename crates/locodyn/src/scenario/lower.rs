@@ -3,6 +3,7 @@
 
 mod control;
 mod couplers;
+mod curving;
 mod frames;
 mod motors;
 
@@ -998,8 +999,33 @@ fn lower_stretches(
                 None
             }
         };
-        match (from, to, ramp, factor) {
-            (Some(from), Some(to), Some(ramp), Some(factor)) => {
+        let axles = match &s.axles {
+            None => Some(Stretch::ALL_AXLES),
+            Some(list) => {
+                let mut mask = 0u64;
+                let mut good = !list.get().is_empty();
+                for &a in list.get() {
+                    if (1..=64).contains(&a) {
+                        mask |= 1 << (a - 1);
+                    } else {
+                        good = false;
+                    }
+                }
+                if !good {
+                    l.err(
+                        list.span(),
+                        format!(
+                            "`{}`: axle numbers from 1 to 64, as in the signals (axle1_...)",
+                            f("axles")
+                        ),
+                        None,
+                    );
+                }
+                good.then_some(mask)
+            }
+        };
+        match (from, to, ramp, factor, axles) {
+            (Some(from), Some(to), Some(ramp), Some(factor), Some(axles)) => {
                 if from + ramp > to {
                     l.err(
                         s.to.0.span(),
@@ -1007,7 +1033,7 @@ fn lower_stretches(
                         None,
                     );
                     ok = false;
-                } else if let Some(prev) = out.last() {
+                } else if let Some(prev) = out.iter().rev().find(|p| p.axles & axles != 0) {
                     if from < prev.to + prev.ramp {
                         l.err(s.from.0.span(), format!("{field}[{i}] overlaps the previous one (they must be sorted and apart)"), None);
                         ok = false;
@@ -1018,6 +1044,7 @@ fn lower_stretches(
                     to,
                     ramp,
                     factor,
+                    axles,
                 });
             }
             _ => ok = false,
@@ -1061,12 +1088,36 @@ fn lower_rail(l: &mut Lower, raw: &RawRail) -> Option<RailCondition> {
                 "rail.flange_lubrication.ratio",
                 false,
             );
-            Some(Some(FlangeLubrication {
-                below_radius_m: r?,
-                ratio: k?,
-            }))
+            let outer = match &fl.wheels {
+                None => Some(false),
+                Some(w) => l.choice(
+                    w,
+                    "rail.flange_lubrication.wheels",
+                    &[("both", false), ("outer", true)],
+                ),
+            };
+            match fl.enabled {
+                Some(false) => Some(None),
+                _ => Some(Some(FlangeLubrication {
+                    below_radius_m: r?,
+                    ratio: k?,
+                    outer_wheel_only: outer?,
+                })),
+            }
         }
         None => Some(None),
+    };
+    let first_bogie = match &raw.first_bogie_axles {
+        None => Some(2),
+        Some(n) if *n.get() >= 1 && *n.get() <= 1000 => Some(*n.get() as usize),
+        Some(n) => {
+            l.err(
+                n.span(),
+                "`rail.first_bogie_axles` must be a number of axles ≥ 1",
+                None,
+            );
+            None
+        }
     };
     Some(RailCondition {
         nominal_mu0: nominal.unwrap_or(1.0),
@@ -1075,6 +1126,7 @@ fn lower_rail(l: &mut Lower, raw: &RawRail) -> Option<RailCondition> {
         cleaning_ratio: cleaning?,
         cleaning_ratio_in_curves: cleaning_c?,
         flange_lubrication: flange?,
+        first_bogie_axles: first_bogie?,
     })
 }
 
@@ -1520,6 +1572,8 @@ fn lower_drives(
                     load_n,
                     offset_m,
                     leading: w.leading.unwrap_or(false),
+                    // Numbered over all drives once they are lowered.
+                    axle: 0,
                 }),
                 _ => ok = false,
             }
@@ -2666,6 +2720,21 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
             drives = None;
         }
     }
+    if let Some(d) = &mut drives {
+        let mut next = 0;
+        for drive in d.iter_mut() {
+            for group in crate::mechanics::axle_groups(&drive.wheels, drive.masses.len()) {
+                for k in group {
+                    drive.wheels[k].axle = next;
+                }
+                next += 1;
+            }
+        }
+    }
+    let curving = match &raw.curving {
+        None => Some(None),
+        Some(c) => curving::lower_curving(l, c, drives.as_deref(), &expanded).map(Some),
+    };
     let curve = match (&train, &track) {
         (Some(t), Some(tr)) => lower_curve_section(l, &raw.curve, &vehicles, t, tr),
         _ => None,
@@ -2738,6 +2807,7 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
         train: train?,
         track: track?,
         rail: rail?,
+        curving: curving?,
         contact: match contact {
             Some(c) => Some(c?),
             None => None,

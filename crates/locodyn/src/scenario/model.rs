@@ -349,6 +349,8 @@ pub struct Scenario {
     pub train: TrainSpec,
     pub track: Track,
     pub rail: crate::contact::RailCondition,
+    /// The curving effects on the wheels' contacts, if the scenario has a [curving] section.
+    pub curving: Option<crate::curving::Curving>,
     /// The wheel-rail contact law, if the scenario gives one.
     pub contact: Option<crate::contact::ContactLaw>,
     /// What `locodyn curve` computes.

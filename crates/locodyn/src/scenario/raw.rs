@@ -183,6 +183,8 @@ pub struct RawStretch {
     pub mu0: Option<Q>,
     pub scale: Option<Q>,
     pub condition: Option<SStr>,
+    /// The axles it acts on, numbered from 1 as in the signals (default: every axle).
+    pub axles: Option<Sp<Vec<i64>>>,
 }
 
 /// A rotational inertia of a drive.
@@ -474,6 +476,11 @@ pub struct RawContact {
 pub struct RawFlangeLubrication {
     pub below_radius: Q,
     pub ratio: Q,
+    /// "both" (default: the whole leading wheelset, as seed 000's run) or "outer" (its outer
+    /// wheel's contact only).
+    pub wheels: Option<SStr>,
+    /// Default true; false switches the effect off.
+    pub enabled: Option<bool>,
 }
 
 /// The rail condition: nominal friction, time windows, zones and per-axle effects.
@@ -493,6 +500,67 @@ pub struct RawRail {
     /// The same in curves (seed 000: 1.0; default 1).
     pub cleaning_ratio_in_curves: Option<Q>,
     pub flange_lubrication: Option<RawFlangeLubrication>,
+    /// The axles of the first bogie, 1 to n (default 2): in curves its trailing axles run on
+    /// lines of their own (`cleaning_ratio_in_curves`), the axles behind keep `cleaning_ratio`.
+    pub first_bogie_axles: Option<Sp<i64>>,
+}
+
+/// A quantity per axle over curve radius, traction force and speed (or lateral acceleration):
+/// `preset` ("seed000_fig6") alone, or `radii`, `traction_forces`, `speeds` or
+/// `lateral_accelerations` (each optional), the `unit` of the values and `axles = { "1" = [...],
+/// ... }` with the values in the order radius, traction force, speed.
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawAxleTable {
+    pub preset: Option<SStr>,
+    pub radii: Option<Sp<Vec<Q>>>,
+    pub traction_forces: Option<Sp<Vec<Q>>>,
+    pub speeds: Option<Sp<Vec<Q>>>,
+    pub lateral_accelerations: Option<Sp<Vec<Q>>>,
+    pub unit: Option<SStr>,
+    #[serde(default)]
+    pub axles: BTreeMap<String, Sp<Vec<f64>>>,
+}
+
+/// The rolling-radius difference r_outer − r_inner over the lateral displacement.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRadiusDifference {
+    pub displacements: Sp<Vec<Q>>,
+    pub differences: Sp<Vec<Q>>,
+}
+
+/// Rolling radii in curves: the lateral displacement table and its conversion (`conicity` or
+/// `radius_difference`).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRollingRadii {
+    pub enabled: Option<bool>,
+    pub lateral_displacement: RawAxleTable,
+    pub conicity: Option<Q>,
+    pub radius_difference: Option<RawRadiusDifference>,
+}
+
+/// Lateral creep from the wheelsets' misalignment angle.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawLateralCreep {
+    pub enabled: Option<bool>,
+    pub misalignment: RawAxleTable,
+}
+
+/// The curving effects of seed 000 §4.1 (docs/models/curving.md).
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawCurving {
+    /// e0, half the distance between a wheelset's contact points (default 0.75 m).
+    pub contact_half_distance: Option<Q>,
+    /// The lag of the traction force the tables are read at (default 0.5 s).
+    pub traction_force_lag: Option<Q>,
+    /// Eq. 2, the rail speeds under inner and outer wheel (default true).
+    pub wheel_speed_difference: Option<bool>,
+    pub rolling_radii: Option<RawRollingRadii>,
+    pub lateral_creep: Option<RawLateralCreep>,
 }
 
 /// A vehicle type.
@@ -839,6 +907,8 @@ pub struct RawScenario {
     pub track: RawTrack,
     #[serde(default)]
     pub rail: RawRail,
+    /// Traction in curves: wheel speeds, rolling radii, lateral creep.
+    pub curving: Option<RawCurving>,
     /// The wheel-rail contact law of the wheels (and of the `polach_peak` adhesion limit).
     pub contact: Option<RawContact>,
     /// The static traction calculation of `locodyn curve`.

@@ -6,7 +6,9 @@
 //! input) and ΔE_electric the change of the motors' magnetic and the DC links' capacitor
 //! energy. W_couplers, the energy the couplers take up (their elastic energy and the draft gears'
 //! hysteresis), is a sink like the dissipations; so is what the vertical wheel-track models'
-//! contacts and suspensions take up, while the track irregularity's work on them is a source.
+//! contacts and suspensions take up, while the track irregularity's work on them is a source;
+//! so is the work of the creep forces on the wheelsets' yaw in curves (W_yaw, taken up by the
+//! lateral guidance, [`crate::curving`]).
 //! Their masses' and suspensions' energy counts with the drives' elastic energy. The electrical side closes on its own too: E_electrical = W_motor + D_motors +
 //! D_converters + ΔE_electric. The work and dissipation
 //! terms are quadratures integrated with the dynamics and the energies are evaluated from the
@@ -45,6 +47,8 @@ pub struct EnergyLedger {
     pub track_input_work_j: f64,
     /// Taken up by their contacts and dissipated by their suspensions [J].
     pub vertical_absorbed_j: f64,
+    /// Work of the creep forces on the wheelsets' yaw in curves [J].
+    pub curving_yaw_work_j: f64,
     /// ΔE_kin + ΔE_pot − W_traction + D_resistance + D_curve.
     pub residual_j: f64,
     /// |residual| divided by the largest term of the balance.
@@ -82,6 +86,7 @@ impl EnergyLedger {
         let w_c = q(LedgerTerm::CouplerWork);
         let w_track = q(LedgerTerm::TrackInputWork);
         let d_vert = q(LedgerTerm::VerticalAbsorbed);
+        let w_yaw = q(LedgerTerm::CurvingYawWork);
         let delec = system.electrical_energy(y1) - system.electrical_energy(y0);
         let residual = dkin + dpot + drot + dela + delec - w_t - e_in
             + d_r
@@ -92,10 +97,11 @@ impl EnergyLedger {
             + d_v
             + w_c
             - w_track
-            + d_vert;
+            + d_vert
+            + w_yaw;
         let largest = [
             dkin, dpot, drot, dela, delec, w_t, e_in, w_m, d_r, d_c, d_d, d_k, d_m, d_v, w_c,
-            w_track, d_vert,
+            w_track, d_vert, w_yaw,
         ]
         .iter()
         .fold(0.0f64, |a, b| a.max(b.abs()));
@@ -119,6 +125,7 @@ impl EnergyLedger {
             coupler_work_j: w_c,
             track_input_work_j: w_track,
             vertical_absorbed_j: d_vert,
+            curving_yaw_work_j: w_yaw,
             residual_j: residual,
             balance_rel_error: if largest > 0.0 {
                 residual.abs() / largest

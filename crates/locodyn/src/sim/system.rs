@@ -47,10 +47,13 @@ pub enum LedgerTerm {
     TrackInputWork,
     /// ∫ (ΔN δ̇ + c u̇²) dt: taken up by their contacts, dissipated by their suspensions.
     VerticalAbsorbed,
+    /// ∫ Σ F (v_rail − v_axle) dt: work of the creep forces on the wheelsets' yaw in curves,
+    /// taken up by the lateral guidance ([`crate::curving`]).
+    CurvingYawWork,
 }
 
 impl LedgerTerm {
-    pub const ALL: [LedgerTerm; 13] = [
+    pub const ALL: [LedgerTerm; 14] = [
         LedgerTerm::TractionWork,
         LedgerTerm::ResistanceDissipation,
         LedgerTerm::CurveDissipation,
@@ -64,6 +67,7 @@ impl LedgerTerm {
         LedgerTerm::CouplerWork,
         LedgerTerm::TrackInputWork,
         LedgerTerm::VerticalAbsorbed,
+        LedgerTerm::CurvingYawWork,
     ];
     pub fn key(self) -> &'static str {
         match self {
@@ -80,6 +84,7 @@ impl LedgerTerm {
             LedgerTerm::CouplerWork => "coupler_work_j",
             LedgerTerm::TrackInputWork => "track_input_work_j",
             LedgerTerm::VerticalAbsorbed => "vertical_absorbed_j",
+            LedgerTerm::CurvingYawWork => "curving_yaw_work_j",
         }
     }
 }
@@ -157,6 +162,19 @@ pub struct System {
     rigid_inertia_kg: f64,
     /// Each axle's drive and wheels, for the axle signals.
     axles: Vec<(usize, Vec<usize>)>,
+    /// The curving effects on the wheels, if the scenario has them.
+    curving: Option<crate::curving::Curving>,
+    /// Per vehicle: the state of its lagged traction force at the wheels, which the curving
+    /// tables are read at (vehicles with drives, when a table depends on the force).
+    curving_force: Vec<Option<usize>>,
+    /// The first signal column of the curving block ([`System::curving_signal_names`]).
+    curving_column0: usize,
+    /// Per wheeled vehicle: its index and the columns of its lagged traction force and its
+    /// lateral creep power, where it has them.
+    curving_columns: Vec<(usize, Option<usize>, Option<usize>)>,
+    /// The number of signal columns ([`System::signal_names`]).
+    signal_count: usize,
+    g: f64,
     /// The signal column of each wheel's force (its slip next, its load after that when the
     /// drive's loads vary), per drive.
     wheel_columns: Vec<Vec<usize>>,
@@ -232,6 +250,20 @@ impl System {
                 state_names.len() - 1
             });
             traction.push(TractionSlot { vehicle: i, state });
+        }
+        let mut curving_force = vec![None; train.vehicles.len()];
+        if sc
+            .curving
+            .as_ref()
+            .is_some_and(|c| c.needs_traction_force())
+        {
+            for d in &sc.drives {
+                if curving_force[d.vehicle].is_none() && !d.wheels.is_empty() {
+                    state_names.push(format!("vehicle{}_curving_traction_force_n", d.vehicle + 1));
+                    nominal.push(1e5);
+                    curving_force[d.vehicle] = Some(state_names.len() - 1);
+                }
+            }
         }
         let network_states: usize = sc
             .drives
@@ -370,6 +402,13 @@ impl System {
                 }
                 LedgerTerm::CouplerWork => false,
                 LedgerTerm::TrackInputWork | LedgerTerm::VerticalAbsorbed => vertical,
+                LedgerTerm::CurvingYawWork => {
+                    has_drives
+                        && sc
+                            .curving
+                            .as_ref()
+                            .is_some_and(|c| c.wheel_speed_difference)
+                }
             };
             if present {
                 ledger_slots[k] = Some(state_names.len());
@@ -410,6 +449,12 @@ impl System {
             wheel_columns: Vec::new(),
             n: state_names.len(),
             axles: Self::axle_groups(&networks),
+            curving: sc.curving.clone(),
+            curving_force,
+            curving_column0: 0,
+            curving_columns: Vec::new(),
+            signal_count: 0,
+            g: sc.constants.g,
             vehicle_inertia_kg,
             rigid_inertia_kg,
             train,
@@ -426,6 +471,24 @@ impl System {
             nominal,
         };
         let names = system.signal_names();
+        system.signal_count = names.len();
+        system.curving_column0 = names.len() - system.curving_signal_names().len();
+        if let Some(c) = &system.curving {
+            let wheels: usize = system.networks.iter().map(|n| n.wheels.len()).sum();
+            let mut col = system.curving_column0 + wheels;
+            let lateral = c.misalignment.is_some();
+            for i in system.wheeled_vehicles() {
+                let force = system.curving_force[i].map(|_| {
+                    col += 1;
+                    col - 1
+                });
+                let power = lateral.then(|| {
+                    col += 1;
+                    col - 1
+                });
+                system.curving_columns.push((i, force, power));
+            }
+        }
         system.wheel_columns = system
             .networks
             .iter()
@@ -477,12 +540,12 @@ impl System {
         let (mut force, mut slip, mut count) = (0.0, 0.0, 0usize);
         for net in &self.networks {
             let v = y[self.vehicle_speed_index(net.vehicle)];
-            let site = self.site(t, self.vehicle_front(y, net.vehicle));
+            let site = self.site(t, self.vehicle_front(y, net.vehicle), net.vehicle, y);
             let moment = self.body_moment(net, y);
             for k in 0..net.wheels.len() {
-                let (f, w) = net.wheel_force(k, y, v, site, moment);
-                force += f;
-                slip += w;
+                let c = net.wheel_force(k, y, v, site, moment);
+                force += c.force;
+                slip += c.slip;
                 count += 1;
             }
         }
@@ -654,6 +717,7 @@ impl System {
     /// speeds, twists and motor states, and the supplies' states.
     pub fn free_states(&self) -> Vec<usize> {
         let mut v: Vec<usize> = self.traction.iter().filter_map(|s| s.state).collect();
+        v.extend(self.curving_force.iter().flatten());
         if let Some(c) = &self.chain {
             let nv = self.train.vehicles.len();
             v.extend(c.speed0..c.speed0 + nv - 1);
@@ -806,6 +870,47 @@ impl System {
                 v.push(format!("coupler{j}_stroke_m"));
             }
         }
+        v.extend(self.curving_signal_names());
+        v
+    }
+
+    /// The vehicles whose drives have wheels, in consist order.
+    fn wheeled_vehicles(&self) -> Vec<usize> {
+        let mut v: Vec<usize> = self
+            .networks
+            .iter()
+            .filter(|n| !n.wheels.is_empty())
+            .map(|n| n.vehicle)
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
+    /// The curving signals, last in the column order: every wheel's rolling radius, each
+    /// wheeled vehicle's lagged traction force (where the tables need it) and the power of its
+    /// lateral creep forces (with lateral creep).
+    fn curving_signal_names(&self) -> Vec<String> {
+        let Some(c) = &self.curving else {
+            return Vec::new();
+        };
+        let mut v: Vec<String> = self
+            .networks
+            .iter()
+            .flat_map(|n| {
+                n.wheels
+                    .iter()
+                    .map(|w| format!("{}_rolling_radius_m", w.name))
+            })
+            .collect();
+        for i in self.wheeled_vehicles() {
+            if self.curving_force[i].is_some() {
+                v.push(format!("vehicle{}_curving_traction_force_n", i + 1));
+            }
+            if c.misalignment.is_some() {
+                v.push(format!("vehicle{}_lateral_creep_power_w", i + 1));
+            }
+        }
         v
     }
 
@@ -827,65 +932,37 @@ impl System {
         &self.axles
     }
 
-    /// The axles (wheelsets) of the drives, numbered from 1 in the drives' order: in a drive
-    /// with wheelset masses each mass with wheels is one, in the mass order (wheels on the body
-    /// make one more); in a drive without masses its wheels are one axle.
+    /// The axles (wheelsets) of the drives, numbered from 1 in the drives' order
+    /// ([`crate::mechanics::axle_groups`]).
     fn axle_groups(networks: &[Network]) -> Vec<(usize, Vec<usize>)> {
-        let mut out = Vec::new();
-        for (n, net) in networks.iter().enumerate() {
-            let on = |m: Option<usize>| -> Vec<usize> {
-                (0..net.wheels.len())
-                    .filter(|&k| net.wheels[k].mass == m)
-                    .collect()
-            };
-            for group in (0..net.masses.len())
-                .map(|m| on(Some(m)))
-                .chain(std::iter::once(on(None)))
-            {
-                if !group.is_empty() {
-                    out.push((n, group));
-                }
-            }
-        }
-        out
+        networks
+            .iter()
+            .enumerate()
+            .flat_map(|(n, net)| {
+                crate::mechanics::axle_groups(&net.wheels, net.masses.len())
+                    .into_iter()
+                    .map(move |g| (n, g))
+            })
+            .collect()
     }
 
     /// The number of signals [`System::signals`] writes.
     pub fn signal_count(&self) -> usize {
-        let net: usize = self
-            .networks
-            .iter()
-            .map(|n| {
-                n.nodes.len()
-                    + n.springs.len()
-                    + n.masses.len()
-                    + n.links.len()
-                    + (2 + usize::from(Self::loads_vary(n))) * n.wheels.len()
-                    + n.motors
-                        .iter()
-                        .map(|m| 5 + 3 * usize::from(Self::is_electrical(m)))
-                        .sum::<usize>()
-            })
-            .sum();
-        BASE_SIGNALS.len()
-            + usize::from(self.has_adhesion_limits())
-            + net
-            + 2 * self.supplies.len()
-            + AXLE_SIGNALS.len() * self.axles.len()
-            + self
-                .chain
-                .as_ref()
-                .map_or(0, |c| self.train.vehicles.len() - 1 + 2 * c.couplers.len())
+        self.signal_count
     }
 
-    /// Where the wheels run at time t with the train's front at x.
+    /// Where the wheels of vehicle `vehicle` run at time t with the train's front at x, at
+    /// state y (the vehicle's lagged traction force for the curving tables, as a value).
     #[inline]
-    fn site(&self, t: f64, x: f64) -> WheelSite<'_> {
+    fn site<S: Real>(&self, t: f64, x: f64, vehicle: usize, y: &[S]) -> WheelSite<'_> {
         WheelSite {
             t,
             x_m: x,
             rail: &self.train.rail,
             track: &self.train.track,
+            curving: self.curving.as_ref(),
+            traction_force_n: self.curving_force[vehicle].map_or(0.0, |i| y[i].re()),
+            g: self.g,
         }
     }
 
@@ -1053,6 +1130,9 @@ impl System {
                 dy[sp.state0] = zero;
             }
         }
+        for &i in self.curving_force.iter().flatten() {
+            dy[i] = zero;
+        }
         let mut unit_work = y[V] * inputs.load_force_n;
         for slot in &self.traction {
             let f = self.unit_force(slot, t, y, u, Some(dy));
@@ -1062,10 +1142,10 @@ impl System {
         }
         let (mut motor, mut damping, mut contact) = (zero, zero, zero);
         let (mut input, mut motor_loss, mut converter_loss) = (zero, zero, zero);
-        let (mut track_input, mut vertical) = (zero, zero);
+        let (mut track_input, mut vertical, mut yaw) = (zero, zero, zero);
         for net in &self.networks {
             let iv = self.vehicle_speed_index(net.vehicle);
-            let site = self.site(t, self.vehicle_front(y, net.vehicle).re());
+            let site = self.site(t, self.vehicle_front(y, net.vehicle).re(), net.vehicle, y);
             let moment = self.body_moment(net, y);
             let p = net.rhs(y, y[iv], site, moment, &inputs.motor_torque_nm, dy);
             dy[iv] += p.traction_force;
@@ -1077,6 +1157,15 @@ impl System {
             converter_loss += p.converter_loss;
             track_input += p.track_input;
             vertical += p.vertical_absorbed;
+            yaw += p.curving_yaw;
+            if let Some(i) = self.curving_force[net.vehicle] {
+                dy[i] += p.wheel_force;
+            }
+        }
+        if let Some(c) = &self.curving {
+            for &i in self.curving_force.iter().flatten() {
+                dy[i] = (dy[i] - y[i]) / c.traction_force_lag_s;
+            }
         }
         for sp in &self.supplies {
             let n = sp.supply.state_count();
@@ -1147,6 +1236,7 @@ impl System {
             zero,
             track_input,
             vertical,
+            yaw,
         ];
         for (slot, value) in self.ledger_slots.iter().zip(values) {
             if let Some(i) = slot {
@@ -1221,6 +1311,14 @@ impl System {
             out[k] = self.adhesion_limit_total(t, y);
             k += 1;
         }
+        // The wheels' count over the drives (for the curving block); the vehicles' lateral
+        // creep power is summed in its columns.
+        let mut wheel = 0;
+        for &(_, _, power) in &self.curving_columns {
+            if let Some(col) = power {
+                out[col] = 0.0;
+            }
+        }
         for net in &self.networks {
             for i in 0..net.nodes.len() {
                 out[k] = y[net.omega0 + i];
@@ -1239,13 +1337,22 @@ impl System {
                 out[k] = net.link_force(i, y, v).0;
                 k += 1;
             }
-            let site = self.site(t, self.vehicle_front(y, net.vehicle));
+            let site = self.site(t, self.vehicle_front(y, net.vehicle), net.vehicle, y);
             let moment = self.body_moment(net, y);
             for i in 0..net.wheels.len() {
-                let (f, slip) = net.wheel_force(i, y, v, site, moment);
-                out[k] = f;
-                out[k + 1] = slip;
+                let c = net.wheel_force(i, y, v, site, moment);
+                out[k] = c.force;
+                out[k + 1] = c.slip;
                 k += 2;
+                if self.curving.is_some() {
+                    out[self.curving_column0 + wheel] = c.rolling_radius_m;
+                    if let Some(&(_, _, Some(col))) =
+                        self.curving_columns.iter().find(|e| e.0 == net.vehicle)
+                    {
+                        out[col] += c.lateral_force * c.lateral_slip;
+                    }
+                }
+                wheel += 1;
                 if Self::loads_vary(net) {
                     out[k] = net.wheel_load(i, y, v, site, moment);
                     k += 1;
@@ -1339,6 +1446,11 @@ impl System {
                 out[k] = self.coupler_force(c, j, y).0;
                 out[k + 1] = y[c.stroke0 + j];
                 k += 2;
+            }
+        }
+        for &(i, force, _) in &self.curving_columns {
+            if let (Some(col), Some(s)) = (force, self.curving_force[i]) {
+                out[col] = y[s];
             }
         }
     }

@@ -191,7 +191,9 @@ impl Loop<'_> {
                 y.copy_from_slice(&st.y1);
             }
             t = t_next;
-            if last_progress.elapsed().as_millis() > 100 {
+            // The clock is read every 256 segments only: at a 1 kHz controller reading it at
+            // every sample cost 2 % of the loop.
+            if restarts % 256 == 0 && last_progress.elapsed().as_millis() > 100 {
                 progress(t);
                 last_progress = Instant::now();
             }
