@@ -71,11 +71,29 @@ fn drive_modes(system: &System, r: &RunResult) -> Result<Vec<(f64, Vec<String>)>
                     .any(|x| name.starts_with(&format!("{}_", x.name)))
         })
     };
-    Ok(m.modes
+    let mut out: Vec<(f64, Vec<String>)> = m
+        .modes
         .into_iter()
         .filter(|x| x.dominant.first().is_some_and(|d| drive_state(d)))
         .map(|x| (x.frequency_hz, x.dominant))
-        .collect())
+        .collect();
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Identical drives share their modes (one frequency, once per drive): one entry each, with
+    // the states of all of them, so that a check warns once.
+    let mut merged: Vec<(f64, Vec<String>)> = Vec::with_capacity(out.len());
+    for (f, states) in out {
+        match merged.last_mut() {
+            Some((g, s)) if (f - *g).abs() <= 1e-3 * g.abs() => {
+                for st in states {
+                    if !s.contains(&st) {
+                        s.push(st);
+                    }
+                }
+            }
+            _ => merged.push((f, states)),
+        }
+    }
+    Ok(merged)
 }
 
 /// Runs every check on run `r` of `sc` with its metrics.
