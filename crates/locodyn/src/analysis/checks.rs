@@ -229,11 +229,12 @@ fn pressure(sc: &Scenario, system: &System, r: &RunResult) -> Check {
     let Some(limit) = sc.checks.max_contact_pressure_pa else {
         return skipped(NAME, "no [checks] max_contact_pressure".into());
     };
-    let Some(law) = &sc.contact else {
+    if system.networks.iter().all(|n| n.contact.is_none()) {
         return skipped(NAME, "no [contact]".into());
-    };
+    }
     let mut worst: Option<(f64, String)> = None;
     for net in &system.networks {
+        let Some(law) = &net.contact else { continue };
         for w in &net.wheels {
             let q = r
                 .series

@@ -738,9 +738,14 @@ fn report_unused(l: &mut Lower, keys: &[(&str, &Option<Q>)], model: &str) {
     }
 }
 
-pub(super) fn lower_contact(l: &mut Lower, c: &RawContact) -> Option<ContactLaw> {
+/// A contact law; `section` is where it stands (`contact`, or `drives.<name>.contact`) for messages.
+pub(super) fn lower_contact(l: &mut Lower, c: &RawContact, section: &str) -> Option<ContactLaw> {
     let at = c.model.span();
-    let model = l.choice(&c.model, "contact.model", &[("polach", 0), ("curve", 1)])?;
+    let model = l.choice(
+        &c.model,
+        &format!("{section}.model"),
+        &[("polach", 0), ("curve", 1)],
+    )?;
     let polach_keys: [(&str, &Option<Q>); 10] = [
         ("mu0", &c.mu0),
         ("a_ratio", &c.a_ratio),
@@ -759,14 +764,14 @@ pub(super) fn lower_contact(l: &mut Lower, c: &RawContact) -> Option<ContactLaw>
         if let Some(p) = &c.preset {
             l.err(
                 p.span(),
-                "`contact.preset` is not used by the curve contact model",
+                format!("`{section}.preset` is not used by the curve contact model"),
                 None,
             );
         }
         if c.semi_axes.is_some() || c.hertz.is_some() {
             l.err(
                 at.clone(),
-                "`contact.semi_axes` and `contact.hertz` are not used by the curve contact model",
+                format!("`{section}.semi_axes` and `{section}.hertz` are not used by the curve contact model"),
                 None,
             );
         }
@@ -774,7 +779,7 @@ pub(super) fn lower_contact(l: &mut Lower, c: &RawContact) -> Option<ContactLaw>
             (Some(name), None) => {
                 match l.choice(
                     name,
-                    "contact.curve",
+                    &format!("{section}.curve"),
                     &[("seed000_dry", 0), ("seed000_wet", 1)],
                 )? {
                     0 => FrictionCurve::seed000_dry(),
@@ -786,7 +791,7 @@ pub(super) fn lower_contact(l: &mut Lower, c: &RawContact) -> Option<ContactLaw>
                 match FrictionCurve::new(&p) {
                     Ok(c) => c,
                     Err(e) => {
-                        l.err(pts.span(), format!("contact.points: {e}"), None);
+                        l.err(pts.span(), format!("{section}.points: {e}"), None);
                         return None;
                     }
                 }
@@ -800,29 +805,41 @@ pub(super) fn lower_contact(l: &mut Lower, c: &RawContact) -> Option<ContactLaw>
                 return None;
             }
         };
-        curve.scale = l.opt_positive(&c.scale, Expect::RATIO, "contact.scale", 1.0, false)?;
-        curve.stretch = l.opt_positive(&c.stretch, Expect::RATIO, "contact.stretch", 1.0, false)?;
+        curve.scale = l.opt_positive(
+            &c.scale,
+            Expect::RATIO,
+            &format!("{section}.scale"),
+            1.0,
+            false,
+        )?;
+        curve.stretch = l.opt_positive(
+            &c.stretch,
+            Expect::RATIO,
+            &format!("{section}.stretch"),
+            1.0,
+            false,
+        )?;
         return Some(ContactLaw::Curve(curve));
     }
     report_unused(l, &curve_keys, "polach");
     if let Some(s) = &c.curve {
         l.err(
             s.span(),
-            "`contact.curve` is not used by the polach contact model",
+            format!("`{section}.curve` is not used by the polach contact model"),
             None,
         );
     }
     if let Some(p) = &c.points {
         l.err(
             p.span(),
-            "`contact.points` is not used by the polach contact model",
+            format!("`{section}.points` is not used by the polach contact model"),
             None,
         );
     }
     let mut params = match &c.preset {
         Some(p) => l.choice(
             p,
-            "contact.preset",
+            &format!("{section}.preset"),
             &[
                 ("dry", PolachParameters::DRY),
                 ("wet", PolachParameters::WET),
@@ -830,25 +847,49 @@ pub(super) fn lower_contact(l: &mut Lower, c: &RawContact) -> Option<ContactLaw>
         )?,
         None => PolachParameters::DRY,
     };
-    params.mu0 = l.opt_positive(&c.mu0, Expect::RATIO, "contact.mu0", params.mu0, false)?;
+    params.mu0 = l.opt_positive(
+        &c.mu0,
+        Expect::RATIO,
+        &format!("{section}.mu0"),
+        params.mu0,
+        false,
+    )?;
     params.a_ratio = l.opt_positive(
         &c.a_ratio,
         Expect::RATIO,
-        "contact.a_ratio",
+        &format!("{section}.a_ratio"),
         params.a_ratio,
         false,
     )?;
-    params.b_spm = l.opt_positive(&c.b, DECAY, "contact.b", params.b_spm, true)?;
-    params.k_a = l.opt_positive(&c.k_a, Expect::RATIO, "contact.k_a", params.k_a, false)?;
-    params.k_s = l.opt_positive(&c.k_s, Expect::RATIO, "contact.k_s", params.k_s, false)?;
+    params.b_spm = l.opt_positive(&c.b, DECAY, &format!("{section}.b"), params.b_spm, true)?;
+    params.k_a = l.opt_positive(
+        &c.k_a,
+        Expect::RATIO,
+        &format!("{section}.k_a"),
+        params.k_a,
+        false,
+    )?;
+    params.k_s = l.opt_positive(
+        &c.k_s,
+        Expect::RATIO,
+        &format!("{section}.k_s"),
+        params.k_s,
+        false,
+    )?;
     let g = l.opt_positive(
         &c.shear_modulus,
         PRESSURE,
-        "contact.shear_modulus",
+        &format!("{section}.shear_modulus"),
         8.0e10,
         false,
     )?;
-    let nu = l.opt_positive(&c.poisson, Expect::RATIO, "contact.poisson", 0.28, true)?;
+    let nu = l.opt_positive(
+        &c.poisson,
+        Expect::RATIO,
+        &format!("{section}.poisson"),
+        0.28,
+        true,
+    )?;
     if nu >= 0.5 {
         l.err(
             c.poisson.as_ref().map_or(at.clone(), |q| q.0.span()),
@@ -860,18 +901,28 @@ pub(super) fn lower_contact(l: &mut Lower, c: &RawContact) -> Option<ContactLaw>
     let v_r = l.opt_positive(
         &c.regularisation_speed,
         Expect::SPEED,
-        "contact.regularisation_speed",
+        &format!("{section}.regularisation_speed"),
         0.1,
         false,
     )?;
     let (semi_a, semi_b, hertz, q_ref) = match (&c.semi_axes, &c.hertz) {
         (Some(sa), None) => {
-            let a = l.positive(&sa.a, Expect::LENGTH, "contact.semi_axes.a", false)?;
-            let b = l.positive(&sa.b, Expect::LENGTH, "contact.semi_axes.b", false)?;
+            let a = l.positive(
+                &sa.a,
+                Expect::LENGTH,
+                &format!("{section}.semi_axes.a"),
+                false,
+            )?;
+            let b = l.positive(
+                &sa.b,
+                Expect::LENGTH,
+                &format!("{section}.semi_axes.b"),
+                false,
+            )?;
             let q = l.opt_positive(
                 &c.reference_load,
                 Expect::FORCE,
-                "contact.reference_load",
+                &format!("{section}.reference_load"),
                 0.0,
                 true,
             )?;
@@ -881,25 +932,28 @@ pub(super) fn lower_contact(l: &mut Lower, c: &RawContact) -> Option<ContactLaw>
             let rw = l.positive(
                 &h.rolling_radius,
                 Expect::LENGTH,
-                "contact.hertz.rolling_radius",
+                &format!("{section}.hertz.rolling_radius"),
                 false,
             )?;
             let rt = match &h.transverse_radius {
-                Some(q) => {
-                    l.positive(q, Expect::LENGTH, "contact.hertz.transverse_radius", false)?
-                }
+                Some(q) => l.positive(
+                    q,
+                    Expect::LENGTH,
+                    &format!("{section}.hertz.transverse_radius"),
+                    false,
+                )?,
                 None => f64::INFINITY,
             };
             let rr = l.positive(
                 &h.rail_radius,
                 Expect::LENGTH,
-                "contact.hertz.rail_radius",
+                &format!("{section}.hertz.rail_radius"),
                 false,
             )?;
             let q = l.required(
                 &c.reference_load,
                 Expect::FORCE,
-                "contact.reference_load",
+                &format!("{section}.reference_load"),
                 at.clone(),
             )?;
             let mat = Material {
@@ -919,7 +973,7 @@ pub(super) fn lower_contact(l: &mut Lower, c: &RawContact) -> Option<ContactLaw>
                 Err(e) => {
                     l.err(
                         h.rolling_radius.0.span(),
-                        format!("contact.hertz: {e}"),
+                        format!("{section}.hertz: {e}"),
                         None,
                     );
                     return None;
@@ -936,7 +990,13 @@ pub(super) fn lower_contact(l: &mut Lower, c: &RawContact) -> Option<ContactLaw>
         }
     };
     let k = KalkerCoefficients::new(semi_a / semi_b, nu);
-    let c11 = l.opt_positive(&c.c11, Expect::RATIO, "contact.c11", k.c11, false)?;
+    let c11 = l.opt_positive(
+        &c.c11,
+        Expect::RATIO,
+        &format!("{section}.c11"),
+        k.c11,
+        false,
+    )?;
     Some(ContactLaw::Polach {
         model: Polach {
             params,
@@ -1578,11 +1638,21 @@ fn lower_drives(
                 _ => ok = false,
             }
         }
-        if !wheels.is_empty() && !has_contact {
+        let contact = match &d.contact {
+            Some(c) => match lower_contact(l, c, &f("contact")) {
+                Some(law) => Some(law),
+                None => {
+                    ok = false;
+                    None
+                }
+            },
+            None => None,
+        };
+        if !wheels.is_empty() && !has_contact && d.contact.is_none() {
             l.err(
                 d.wheels[0].name.span(),
                 format!("drive `{dname}` has wheels but the scenario has no [contact] section"),
-                Some("add [contact] with model = \"polach\" or \"curve\"".into()),
+                Some("add [contact] with model = \"polach\" or \"curve\", or the drive's own `contact = { ... }`".into()),
             );
             ok = false;
         }
@@ -1772,6 +1842,7 @@ fn lower_drives(
             wheels,
             motors,
             transfer: None,
+            contact,
         });
     }
     ok.then_some(out)
@@ -2676,7 +2747,7 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
         Some(q) => l.positive(q, Expect::ACCELERATION, "constants.g", false),
         None => Some(Constants::default().g),
     };
-    let contact = raw.contact.as_ref().map(|c| lower_contact(l, c));
+    let contact = raw.contact.as_ref().map(|c| lower_contact(l, c, "contact"));
     let contact_law = contact.as_ref().and_then(|c| c.as_ref());
     let mut vehicles = BTreeMap::new();
     for (name, v) in &raw.vehicles {
@@ -2740,7 +2811,11 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
         _ => None,
     };
     let driver = lower_driver(l, &raw.driver);
-    let controllers = lower_controllers(l, &raw.controllers, drives.as_deref().unwrap_or(&[]));
+    // Without the drives (they had errors) the controllers' names cannot be checked; saying
+    // that every motor they name is missing would bury the drives' own errors.
+    let controllers = drives
+        .as_deref()
+        .and_then(|d| lower_controllers(l, &raw.controllers, d));
     let solver = lower_solver(l, &raw.solver);
     let stop_time = l.positive(&raw.stop.time, Expect::TIME, "stop.time", false);
     let stop_distance = match &raw.stop.distance {

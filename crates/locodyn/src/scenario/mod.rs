@@ -101,7 +101,7 @@ pub fn load_contact(
         }]);
     };
     let mut l = lower::Lower::new(&source, &only.parameters);
-    let law = lower::lower_contact(&mut l, &contact);
+    let law = lower::lower_contact(&mut l, &contact, "contact");
     match law {
         Some(law) if l.errors.is_empty() => Ok(law),
         _ => Err(l.errors),

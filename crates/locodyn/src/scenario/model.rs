@@ -331,6 +331,8 @@ pub struct DriveSpec {
     pub vertical: Option<crate::vertical::VerticalTrack>,
     /// The load transfer of the wheels, if the vehicle gives its heights.
     pub transfer: Option<crate::mechanics::LoadTransfer>,
+    /// The drive's own contact law, in place of the scenario's.
+    pub contact: Option<crate::contact::ContactLaw>,
 }
 
 /// A named supply.

@@ -388,6 +388,9 @@ pub struct RawDrive {
     pub motors: Vec<RawMotor>,
     /// The vertical wheel-track model of the drive's wheels (dynamic wheel load).
     pub vertical: Option<RawVertical>,
+    /// The contact law of this drive's wheels, in place of the scenario's [contact] (seed 000
+    /// gives each wheelset its own equivalent friction curve).
+    pub contact: Option<RawContact>,
 }
 
 /// A trailing load for `locodyn curve`: `trailing` (a mass) of one `vehicle` type, or a

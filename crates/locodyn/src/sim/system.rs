@@ -362,7 +362,7 @@ impl System {
                 mass0,
                 wheels: d.wheels.clone(),
                 motors,
-                contact: sc.contact.clone(),
+                contact: d.contact.clone().or_else(|| sc.contact.clone()),
                 vehicle: d.vehicle,
                 omega0,
                 theta0,
