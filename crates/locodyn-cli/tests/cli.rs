@@ -48,12 +48,12 @@ fn run_writes_summary_timeseries_and_resolved_scenario() {
     ] {
         assert!(s.get(key).is_some(), "summary.json lacks {key}");
     }
-    assert!((s["distance_m"].as_f64().unwrap() - 5000.0).abs() < 1e-6);
+    assert!((s["distance_m"].as_f64().unwrap() - 1500.0).abs() < 1e-6);
     assert!(s["energy_balance_rel_error"].as_f64().unwrap() < 1e-6);
     assert_eq!(s["solver"]["method"], "tr_bdf2");
     let tr = s["controller_transitions"].as_array().unwrap();
     assert!(!tr.is_empty());
-    assert_eq!(tr[0][1], "cruise");
+    assert_eq!(tr[0][1], "vcu");
 
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let header = csv.lines().next().unwrap();
@@ -65,7 +65,9 @@ fn run_writes_summary_timeseries_and_resolved_scenario() {
         "gradient_permille",
         "curvature_1pm",
         "tractive_force_total_n",
-        "cruise_state",
+        "vcu_state",
+        "axle4_slip_velocity_mps",
+        "coupler20_force_n",
     ] {
         assert!(
             header.split(',').any(|c| c == col),
@@ -131,7 +133,7 @@ fn check_reports_file_line_column_and_suggestion() {
 fn a_failed_run_exits_nonzero_and_keeps_its_outputs() {
     let out = temp_dir("failure");
     let o = locodyn()
-        .args(["run", "--quiet", "--set", "solver.max_steps=200", "--out"])
+        .args(["run", "--quiet", "--set", "solver.max_steps=3000", "--out"])
         .arg(&out)
         .output()
         .unwrap();

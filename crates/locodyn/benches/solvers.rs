@@ -1,5 +1,5 @@
-//! Which diffsol method fits locodyn's problems: each method on a non-stiff case (the default
-//! start, throttle and cruise control at 5 Hz, so a restart every 0.2 s), on a stiff one (a
+//! Which diffsol method fits locodyn's problems: each method on a non-stiff case (the point-mass
+//! freight start, throttle and cruise control at 5 Hz, so a restart every 0.2 s), on a stiff one (a
 //! traction force lag of 0.1 ms, an eigenvalue of −10⁴ 1/s against train dynamics of minutes,
 //! without the controller's restarts), and on SD1 (elastic drive, Polach contact, the
 //! combined-correction slip controller at 1 kHz, 10 s; the control issue's speed benchmark).
@@ -12,9 +12,13 @@ use locodyn::scenario::{self, Override, Scenario};
 
 fn case(extra: &[&str]) -> Scenario {
     let o = extra.iter().map(|s| Override::parse(s).unwrap()).collect();
-    scenario::load("default", locodyn::DEFAULT_SCENARIO, o)
-        .expect("valid")
-        .0
+    scenario::load(
+        "freight_start",
+        include_str!("../../../scenarios/freight_start.toml"),
+        o,
+    )
+    .expect("valid")
+    .0
 }
 
 fn sd1(method: &str) -> Scenario {
@@ -29,7 +33,7 @@ fn sd1(method: &str) -> Scenario {
 
 fn solvers(c: &mut Criterion) {
     let cases: [(&str, Vec<&str>); 2] = [
-        ("default_start", vec![]),
+        ("freight_start", vec![]),
         (
             "stiff_traction_lag",
             vec![

@@ -3,6 +3,9 @@
 use locodyn::scenario::{self, Override, Scenario};
 use locodyn::sim::{self, RunResult, StopReason};
 
+/// The point-mass start that was the default scenario before the drives existed.
+const FREIGHT_START: &str = include_str!("../../../scenarios/freight_start.toml");
+
 fn scenario(text: &str, overrides: &[&str]) -> Scenario {
     let o = overrides
         .iter()
@@ -202,8 +205,8 @@ interval = "0.1 s"
 }
 
 #[test]
-fn the_default_scenario_closes_its_energy_ledger() {
-    let (sc, _) = scenario::load("default", locodyn::DEFAULT_SCENARIO, vec![]).unwrap();
+fn the_freight_start_closes_its_energy_ledger() {
+    let (sc, _) = scenario::load("freight_start", FREIGHT_START, vec![]).unwrap();
     let r = run(&sc);
     assert_eq!(r.stop, StopReason::Distance);
     let l = &r.ledger;
@@ -302,8 +305,8 @@ time = "60 s"
 #[test]
 fn a_failing_run_keeps_what_it_recorded() {
     let (sc, _) = scenario::load(
-        "default",
-        locodyn::DEFAULT_SCENARIO,
+        "freight_start",
+        FREIGHT_START,
         vec![Override::parse("solver.max_steps=300").unwrap()],
     )
     .unwrap();
@@ -326,8 +329,8 @@ fn a_failing_run_keeps_what_it_recorded() {
 #[test]
 fn controller_outputs_are_held_between_samples() {
     let (sc, _) = scenario::load(
-        "default",
-        locodyn::DEFAULT_SCENARIO,
+        "freight_start",
+        FREIGHT_START,
         vec![
             Override::parse("output.interval=0.05 s").unwrap(),
             Override::parse("controllers.cruise.sample_period=0.5 s").unwrap(),
@@ -356,16 +359,16 @@ fn controller_outputs_are_held_between_samples() {
 #[test]
 fn signals_can_be_selected_and_unknown_ones_are_located_errors() {
     let (sc, _) = scenario::load(
-        "default",
-        locodyn::DEFAULT_SCENARIO,
+        "freight_start",
+        FREIGHT_START,
         vec![Override::parse("output.signals=[\"v_mps\", \"cruise_state\"]").unwrap()],
     )
     .unwrap();
     let r = run(&sc);
     assert_eq!(r.series.names, ["t_s", "v_mps", "cruise_state"]);
     let (sc, _) = scenario::load(
-        "default",
-        locodyn::DEFAULT_SCENARIO,
+        "freight_start",
+        FREIGHT_START,
         vec![Override::parse("output.signals=[\"v_kmh\"]").unwrap()],
     )
     .unwrap();
