@@ -18,7 +18,8 @@ pub struct SpeedReached {
 /// The metrics of one run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Metrics {
-    /// (v_end − v_start)/t_end [m/s²]; seed 002's a_v for a start from rest.
+    /// v_end/t_end [m/s²]: seed 002's a_v, "the ratio of the final operating speed of the
+    /// locomotive to the simulation time" (its runs start at a low speed, which counts in).
     pub average_starting_acceleration_mps2: f64,
     /// Mean over the samples with traction of Σ F / Σ F_available; per axle Σ F_k / Σ F_avail,k
     /// over its samples with traction.
@@ -122,7 +123,7 @@ pub fn metrics(sc: &Scenario, r: &RunResult) -> Metrics {
     let t_end = r.final_time_s;
     Metrics {
         average_starting_acceleration_mps2: if t_end > 0.0 {
-            (r.final_state[crate::sim::system::V] - r.initial_state[crate::sim::system::V]) / t_end
+            r.final_state[crate::sim::system::V] / t_end
         } else {
             0.0
         },

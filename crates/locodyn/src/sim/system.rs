@@ -759,7 +759,8 @@ impl System {
     }
 
     /// The initial state for a given front position and speed: drive nodes at the rolling
-    /// speed of their drive's first wheel, springs relaxed, traction lags at zero.
+    /// speed of their drive's first wheel (times their speed ratio to it), springs relaxed,
+    /// traction lags at zero.
     pub fn initial_state(&self, x_m: f64, v_mps: f64) -> Vec<f64> {
         let mut y = vec![0.0; self.n];
         y[X] = x_m;
@@ -778,8 +779,12 @@ impl System {
         }
         for net in &self.networks {
             if let Some(w) = net.wheels.first() {
-                for k in 0..net.nodes.len() {
-                    y[net.omega0 + k] = v_mps / w.radius_m;
+                // Every node at its steady speed relative to the wheel (through the springs'
+                // ratios: a rotor behind a gear mesh turns ratio times faster); a node not
+                // joined to the wheel at the wheel's speed.
+                let rel = Self::relative_speeds(net, w.node);
+                for (k, r) in rel.iter().enumerate() {
+                    y[net.omega0 + k] = v_mps / w.radius_m * r.unwrap_or(1.0);
                 }
             }
             y[net.mass0..net.mass0 + net.masses.len()].fill(v_mps);
