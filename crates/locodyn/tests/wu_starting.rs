@@ -1,0 +1,86 @@
+//! Seed 002's starting study (`scenarios/wu_starting.toml`): the torque ramp runs into the
+//! adhesion limit and the combined-correction controllers take over; on the FRA class 5 track a
+//! stiff hollow-shaft coupling starts the train faster than a soft one, the paper's conclusion
+//! from its Table 2; the ledger closes in both.
+
+use locodyn::scenario::{self, Override, Scenario};
+use locodyn::sim::{self, RunResult};
+
+const PATH: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../scenarios/wu_starting.toml"
+);
+
+fn load(smooth: bool, set: &[&str]) -> Scenario {
+    let mut text = std::fs::read_to_string(PATH).unwrap();
+    if smooth {
+        // The same start on a smooth track: no irregularity, no vertical models.
+        let mut doc: toml::Table = text.parse().unwrap();
+        if let Some(toml::Value::Table(t)) = doc.get_mut("track") {
+            t.remove("irregularity");
+        }
+        if let Some(toml::Value::Table(d)) = doc.get_mut("drives") {
+            for (_, drive) in d.iter_mut() {
+                if let toml::Value::Table(t) = drive {
+                    t.remove("vertical");
+                }
+            }
+        }
+        text = toml::to_string(&doc).unwrap();
+    }
+    let o = set.iter().map(|s| Override::parse(s).unwrap()).collect();
+    scenario::load(PATH, &text, o).unwrap().0
+}
+
+fn run(sc: &Scenario) -> RunResult {
+    let r = sim::run(sc, &mut |_| {}).unwrap();
+    assert_eq!(r.stop, sim::StopReason::Time);
+    assert!(
+        r.ledger.balance_rel_error < 1e-4,
+        "{}",
+        r.ledger.balance_rel_error
+    );
+    r
+}
+
+#[test]
+fn on_a_smooth_track_the_controllers_hold_the_adhesion_limit() {
+    let sc = load(true, &[]);
+    let r = run(&sc);
+    // No controller acts before the ramp meets the adhesion limit (after 11 s).
+    let first = r
+        .transitions
+        .iter()
+        .filter(|t| t.controller.starts_with("wsc"))
+        .map(|t| t.time_s);
+    let first = first.fold(f64::INFINITY, f64::min);
+    assert!(first > 11.0 && first < 13.0, "{first}");
+    let m = locodyn::analysis::metrics::metrics(&sc, &r);
+    // docs/validation.md: a_v = 6.91e-2 m/s² for every Table 2 condition on a smooth track.
+    assert!(
+        (m.average_starting_acceleration_mps2 - 0.0691).abs() < 0.002,
+        "{}",
+        m.average_starting_acceleration_mps2
+    );
+    let t = r.series.column("t_s").unwrap();
+    let f = r.series.column("tractive_force_total_n").unwrap();
+    let late: Vec<f64> = (0..t.len())
+        .filter(|&i| t[i] > 14.0)
+        .map(|i| f[i])
+        .collect();
+    let mean = late.iter().sum::<f64>() / late.len() as f64;
+    assert!(mean > 600e3 && mean < 660e3, "{mean}");
+}
+
+#[test]
+fn on_the_class_5_track_a_stiff_coupling_starts_faster() {
+    let a_v = |k_beta: &str| {
+        let sc = load(false, &[&format!("parameters.k_beta={k_beta}")]);
+        let r = run(&sc);
+        assert!(r.ledger.track_input_work_j != 0.0);
+        locodyn::analysis::metrics::metrics(&sc, &r).average_starting_acceleration_mps2
+    };
+    let (soft, stiff) = (a_v("5 MN*m/rad"), a_v("30 MN*m/rad"));
+    // docs/validation.md: 2.99e-2 and 6.34e-2 m/s² (seed 1).
+    assert!(stiff > soft + 0.01, "{soft} {stiff}");
+}
