@@ -64,6 +64,27 @@ pub fn curve_points(
     out
 }
 
+/// Applies `f` to Polach's law with its patch at wheel load Q: with a Hertz geometry the
+/// semi-axes follow the load, a, b ∝ (Q/Q_ref)^(1/3); otherwise the law as it is (not copied).
+#[inline]
+fn at_load<R>(
+    model: &Polach,
+    hertz: bool,
+    reference_load_n: f64,
+    wheel_load_n: f64,
+    f: impl FnOnce(&Polach) -> R,
+) -> R {
+    if hertz && wheel_load_n > 0.0 {
+        let r = (wheel_load_n / reference_load_n).cbrt();
+        let mut m = *model;
+        m.patch.a_m *= r;
+        m.patch.b_m *= r;
+        f(&m)
+    } else {
+        f(model)
+    }
+}
+
 /// The wheel-rail contact law of a scenario's wheels.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ContactLaw {
@@ -94,17 +115,13 @@ impl ContactLaw {
                 model,
                 hertz,
                 reference_load_n,
-            } => {
-                if hertz.is_some() && wheel_load_n.re() > 0.0 {
-                    let r = (wheel_load_n.re() / reference_load_n).cbrt();
-                    let mut m = *model;
-                    m.patch.a_m *= r;
-                    m.patch.b_m *= r;
-                    m.longitudinal(wheel_load_n, slip_velocity, speed, mu_scale)
-                } else {
-                    model.longitudinal(wheel_load_n, slip_velocity, speed, mu_scale)
-                }
-            }
+            } => at_load(
+                model,
+                hertz.is_some(),
+                *reference_load_n,
+                wheel_load_n.re(),
+                |m| m.longitudinal(wheel_load_n, slip_velocity, speed, mu_scale),
+            ),
             ContactLaw::Curve(c) => c.mu(slip_velocity) * mu_scale * wheel_load_n,
         }
     }
@@ -134,17 +151,13 @@ impl ContactLaw {
                 model,
                 hertz,
                 reference_load_n,
-            } => {
-                if hertz.is_some() && wheel_load_n.re() > 0.0 {
-                    let r = (wheel_load_n.re() / reference_load_n).cbrt();
-                    let mut m = *model;
-                    m.patch.a_m *= r;
-                    m.patch.b_m *= r;
-                    m.rolling_direction(wheel_load_n, slip_x, slip_y, speed, mu_scale)
-                } else {
-                    model.rolling_direction(wheel_load_n, slip_x, slip_y, speed, mu_scale)
-                }
-            }
+            } => at_load(
+                model,
+                hertz.is_some(),
+                *reference_load_n,
+                wheel_load_n.re(),
+                |m| m.rolling_direction(wheel_load_n, slip_x, slip_y, speed, mu_scale),
+            ),
             ContactLaw::Curve(c) => {
                 let w = (slip_x * slip_x + slip_y * slip_y).sqrt();
                 let f = c.mu(w) * mu_scale * wheel_load_n;
