@@ -140,12 +140,6 @@ impl ContactLaw {
         speed: S,
         mu_scale: f64,
     ) -> (S, S) {
-        if slip_y.re() == 0.0 {
-            return (
-                self.longitudinal(wheel_load_n, slip_x, speed, mu_scale),
-                S::zero(),
-            );
-        }
         match self {
             ContactLaw::Polach {
                 model,
@@ -158,6 +152,9 @@ impl ContactLaw {
                 wheel_load_n.re(),
                 |m| m.rolling_direction(wheel_load_n, slip_x, slip_y, speed, mu_scale),
             ),
+            ContactLaw::Curve(c) if slip_y.re() == 0.0 => {
+                (c.mu(slip_x) * mu_scale * wheel_load_n, S::zero())
+            }
             ContactLaw::Curve(c) => {
                 let w = (slip_x * slip_x + slip_y * slip_y).sqrt();
                 let f = c.mu(w) * mu_scale * wheel_load_n;
