@@ -171,16 +171,6 @@ impl AxleTable {
         })
     }
 
-    /// Whether the table has values for axle `axle` (0-based).
-    pub fn has_axle(&self, axle: usize) -> bool {
-        self.values.get(axle).is_some_and(|v| v.is_some())
-    }
-
-    /// The axles (0-based) the table gives.
-    pub fn axles(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..self.values.len()).filter(|&k| self.values[k].is_some())
-    }
-
     /// Whether the value changes with the traction force.
     pub fn depends_on_force(&self) -> bool {
         self.forces.len() > 1
