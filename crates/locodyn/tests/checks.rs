@@ -108,7 +108,8 @@ fn summary_json_carries_every_check_and_metric() {
             "controller_drive_matching",
             "rail_corrugation_risk",
             "contact_pressure",
-            "coupling_unbalance"
+            "coupling_unbalance",
+            "fixed_step_stability"
         ]
     );
     for key in [
@@ -124,4 +125,40 @@ fn summary_json_carries_every_check_and_metric() {
     ] {
         assert!(s.get(key).is_some(), "{key}");
     }
+}
+
+/// RK4 at 1 ms on SD1 (60 km/h) is inside its stability region; the default start (0.2 m/s,
+/// Polach's slope ∝ 1/v) is far outside it, and the check says which step would do.
+#[test]
+fn the_fixed_step_check_knows_where_rk4_is_stable() {
+    let check = |sc: &locodyn::scenario::Scenario| {
+        let r = sim::run(sc, &mut |_| {}).unwrap();
+        design_checks(sc, &r, &metrics(sc, &r))
+            .into_iter()
+            .find(|c| c.name == "fixed_step_stability")
+            .unwrap()
+    };
+    let sd1 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/sd1.toml"
+    ))
+    .unwrap();
+    let c = check(&load(&sd1, &["solver.method=\"rk4\"", "stop.time=0.05 s"]));
+    assert_eq!(c.status, Status::Passed, "{:?}", c.messages);
+    let c = check(&load(
+        locodyn::DEFAULT_SCENARIO,
+        &[
+            "solver.method=\"rk4\"",
+            "solver.step=\"1 ms\"",
+            "stop.time=0.05 s",
+        ],
+    ));
+    assert_eq!(c.status, Status::Warning, "{:?}", c.messages);
+    assert!(
+        c.messages[0].contains("outside RK4's stability"),
+        "{:?}",
+        c.messages
+    );
+    let c = check(&load(locodyn::DEFAULT_SCENARIO, &["stop.time=0.05 s"]));
+    assert_eq!(c.status, Status::Skipped);
 }

@@ -40,18 +40,30 @@ pub struct Check {
 /// Linearising a system larger than this for its modes is left out of the checks.
 const MAX_MODAL_STATES: usize = 400;
 
-/// The drive's oscillatory modes at the run's initial state (frequency, dominant states).
-fn drive_modes(system: &System, r: &RunResult) -> Result<Vec<(f64, Vec<String>)>, String> {
-    if system.networks.is_empty() {
-        return Err("no drives".into());
-    }
+/// All modes at the run's initial state, for systems small enough to linearise.
+fn initial_modes(system: &System, r: &RunResult) -> Result<modes::Modes, String> {
     if system.len() > MAX_MODAL_STATES {
         return Err(format!(
             "{} states: the modal analysis of the checks stops at {MAX_MODAL_STATES}",
             system.len()
         ));
     }
-    let m = modes::modes(system, &r.initial_state, &system.default_inputs());
+    Ok(modes::modes(
+        system,
+        &r.initial_state,
+        &system.default_inputs(),
+    ))
+}
+
+/// The drive's oscillatory modes at the run's initial state (frequency, dominant states).
+fn drive_modes(
+    system: &System,
+    all: &Result<modes::Modes, String>,
+) -> Result<Vec<(f64, Vec<String>)>, String> {
+    if system.networks.is_empty() {
+        return Err("no drives".into());
+    }
+    let m = all.clone()?;
     let drive_state = |name: &str| {
         system.networks.iter().any(|n| {
             n.nodes
@@ -100,7 +112,8 @@ fn drive_modes(system: &System, r: &RunResult) -> Result<Vec<(f64, Vec<String>)>
 pub fn design_checks(sc: &Scenario, r: &RunResult, metrics: &Metrics) -> Vec<Check> {
     let system = System::new(sc);
     let c = &sc.checks;
-    let modes = drive_modes(&system, r);
+    let all = initial_modes(&system, r);
+    let modes = drive_modes(&system, &all);
     vec![
         matching(c, &modes, metrics),
         match r.series.column("v_mps") {
@@ -109,7 +122,60 @@ pub fn design_checks(sc: &Scenario, r: &RunResult, metrics: &Metrics) -> Vec<Che
         },
         pressure(sc, &system, r),
         unbalance(c, &system),
+        fixed_step_stability(sc, &all),
     ]
+}
+
+/// RK4's stability bound on the real axis, |λ h| < 2.785 (on the imaginary axis 2.83).
+const RK4_BOUND: f64 = 2.78;
+
+/// With fixed RK4 steps: the eigenvalues of the linearised system at the run's initial state
+/// against RK4's stability region, |λ h| < 2.78. A mode outside it does not always blow up (a
+/// saturating creep force chatters instead, docs/kernel.md), so the run may look sane while its
+/// ledger shows the chatter; the check says which mode and what step would do.
+fn fixed_step_stability(sc: &Scenario, all: &Result<modes::Modes, String>) -> Check {
+    const NAME: &str = "fixed_step_stability";
+    if sc.solver.method != crate::scenario::SolverMethod::Rk4 {
+        return skipped(NAME, "an adaptive method controls its own steps".into());
+    }
+    let m = match all {
+        Ok(m) => m,
+        Err(e) => return skipped(NAME, e.clone()),
+    };
+    let h = sc.solver.fixed_step_s;
+    let tau = 2.0 * std::f64::consts::PI;
+    let worst = m
+        .real_modes
+        .iter()
+        .map(|x| (x.eigenvalue.abs(), &x.dominant))
+        .chain(
+            m.modes
+                .iter()
+                .map(|x| (tau * x.undamped_frequency_hz, &x.dominant)),
+        )
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    match worst {
+        None => skipped(NAME, "no modes".into()),
+        Some((lam, dominant)) if lam * h > RK4_BOUND => Check {
+            name: NAME,
+            status: Status::Warning,
+            messages: vec![format!(
+                "at the initial state the mode with |λ| = {lam:.0} 1/s ({}) gives |λ h| = {:.1} with solver.step = {} ms, outside RK4's stability (2.78): use solver.step ≤ {:.3} ms or an implicit method (tr_bdf2)",
+                dominant.join(", "),
+                lam * h,
+                h * 1e3,
+                RK4_BOUND / lam * 1e3
+            )],
+        },
+        Some((lam, _)) => Check {
+            name: NAME,
+            status: Status::Passed,
+            messages: vec![format!(
+                "the fastest mode at the initial state, |λ| = {lam:.0} 1/s, gives |λ h| = {:.2} < 2.78",
+                lam * h
+            )],
+        },
+    }
 }
 
 fn skipped(name: &'static str, why: String) -> Check {
