@@ -164,9 +164,10 @@ pub struct System {
     axles: Vec<(usize, Vec<usize>)>,
     /// The curving effects on the wheels, if the scenario has them.
     curving: Option<crate::curving::Curving>,
-    /// Per vehicle: the state of its lagged traction force at the wheels, which the curving
-    /// tables are read at (vehicles with drives, when a table depends on the force).
-    curving_force: Vec<Option<usize>>,
+    /// (vehicle, state) of each wheeled vehicle's lagged traction force at the wheels, which
+    /// the curving tables are read at (only when a table depends on the force): a short list,
+    /// so the right-hand side does not walk every wagon of a long train for it.
+    curving_force: Vec<(usize, usize)>,
     /// The first signal column of the curving block ([`System::curving_signal_names`]).
     curving_column0: usize,
     /// Per wheeled vehicle: its index and the columns of its lagged traction force and its
@@ -251,17 +252,17 @@ impl System {
             });
             traction.push(TractionSlot { vehicle: i, state });
         }
-        let mut curving_force = vec![None; train.vehicles.len()];
+        let mut curving_force: Vec<(usize, usize)> = Vec::new();
         if sc
             .curving
             .as_ref()
             .is_some_and(|c| c.needs_traction_force())
         {
             for d in &sc.drives {
-                if curving_force[d.vehicle].is_none() && !d.wheels.is_empty() {
+                if !d.wheels.is_empty() && curving_force.iter().all(|e| e.0 != d.vehicle) {
                     state_names.push(format!("vehicle{}_curving_traction_force_n", d.vehicle + 1));
                     nominal.push(1e5);
-                    curving_force[d.vehicle] = Some(state_names.len() - 1);
+                    curving_force.push((d.vehicle, state_names.len() - 1));
                 }
             }
         }
@@ -478,7 +479,7 @@ impl System {
             let mut col = system.curving_column0 + wheels;
             let lateral = c.misalignment.is_some();
             for i in system.wheeled_vehicles() {
-                let force = system.curving_force[i].map(|_| {
+                let force = system.curving_force_state(i).map(|_| {
                     col += 1;
                     col - 1
                 });
@@ -717,7 +718,7 @@ impl System {
     /// speeds, twists and motor states, and the supplies' states.
     pub fn free_states(&self) -> Vec<usize> {
         let mut v: Vec<usize> = self.traction.iter().filter_map(|s| s.state).collect();
-        v.extend(self.curving_force.iter().flatten());
+        v.extend(self.curving_force.iter().map(|e| e.1));
         if let Some(c) = &self.chain {
             let nv = self.train.vehicles.len();
             v.extend(c.speed0..c.speed0 + nv - 1);
@@ -879,6 +880,15 @@ impl System {
         v
     }
 
+    /// The state of vehicle `vehicle`'s lagged traction force for the curving tables, if any.
+    #[inline]
+    fn curving_force_state(&self, vehicle: usize) -> Option<usize> {
+        self.curving_force
+            .iter()
+            .find(|e| e.0 == vehicle)
+            .map(|e| e.1)
+    }
+
     /// The vehicles whose drives have wheels, in consist order.
     fn wheeled_vehicles(&self) -> Vec<usize> {
         let mut v: Vec<usize> = self
@@ -909,7 +919,7 @@ impl System {
             })
             .collect();
         for i in self.wheeled_vehicles() {
-            if self.curving_force[i].is_some() {
+            if self.curving_force_state(i).is_some() {
                 v.push(format!("vehicle{}_curving_traction_force_n", i + 1));
             }
             if c.misalignment.is_some() {
@@ -966,7 +976,7 @@ impl System {
             rail: &self.train.rail,
             track: &self.train.track,
             curving: self.curving.as_ref(),
-            traction_force_n: self.curving_force[vehicle].map_or(0.0, |i| y[i].re()),
+            traction_force_n: self.curving_force_state(vehicle).map_or(0.0, |i| y[i].re()),
             g: self.g,
         }
     }
@@ -1135,7 +1145,7 @@ impl System {
                 dy[sp.state0] = zero;
             }
         }
-        for &i in self.curving_force.iter().flatten() {
+        for &(_, i) in &self.curving_force {
             dy[i] = zero;
         }
         let mut unit_work = y[V] * inputs.load_force_n;
@@ -1163,12 +1173,12 @@ impl System {
             track_input += p.track_input;
             vertical += p.vertical_absorbed;
             yaw += p.curving_yaw;
-            if let Some(i) = self.curving_force[net.vehicle] {
+            if let Some(i) = self.curving_force_state(net.vehicle) {
                 dy[i] += p.wheel_force;
             }
         }
         if let Some(c) = &self.curving {
-            for &i in self.curving_force.iter().flatten() {
+            for &(_, i) in &self.curving_force {
                 dy[i] = (dy[i] - y[i]) / c.traction_force_lag_s;
             }
         }
@@ -1454,7 +1464,7 @@ impl System {
             }
         }
         for &(i, force, _) in &self.curving_columns {
-            if let (Some(col), Some(s)) = (force, self.curving_force[i]) {
+            if let (Some(col), Some(s)) = (force, self.curving_force_state(i)) {
                 out[col] = y[s];
             }
         }
