@@ -646,10 +646,7 @@ impl Network {
         let slip = y[self.omega0 + w.node] * rolling_radius_m - rail_speed;
         let lateral_slip = axle * c.misalignment_rad;
         let (force, lateral_force) = match &self.contact {
-            Some(law) if c.misalignment_rad != 0.0 => {
-                law.rolling_direction(load_n, slip, lateral_slip, axle, factor)
-            }
-            Some(law) => (law.longitudinal(load_n, slip, axle, factor), S::zero()),
+            Some(law) => law.rolling_direction(load_n, slip, lateral_slip, axle, factor),
             None => (S::zero(), S::zero()),
         };
         WheelContact {

@@ -101,7 +101,8 @@ pub enum ContactLaw {
 
 impl ContactLaw {
     /// Longitudinal creep force [N] at wheel load Q, slip velocity w and speed v, the friction
-    /// scaled by `mu_scale` (the rail condition).
+    /// scaled by `mu_scale` (the rail condition): [`ContactLaw::rolling_direction`] without
+    /// lateral slip.
     #[inline]
     pub fn longitudinal<S: crate::real::Real>(
         &self,
@@ -110,27 +111,15 @@ impl ContactLaw {
         speed: S,
         mu_scale: f64,
     ) -> S {
-        match self {
-            ContactLaw::Polach {
-                model,
-                hertz,
-                reference_load_n,
-            } => at_load(
-                model,
-                hertz.is_some(),
-                *reference_load_n,
-                wheel_load_n.re(),
-                |m| m.longitudinal(wheel_load_n, slip_velocity, speed, mu_scale),
-            ),
-            ContactLaw::Curve(c) => c.mu(slip_velocity) * mu_scale * wheel_load_n,
-        }
+        self.rolling_direction(wheel_load_n, slip_velocity, S::zero(), speed, mu_scale)
+            .0
     }
 
     /// The creep forces in rolling direction and laterally [N] with a lateral slip velocity w_y
     /// beside w_x (seed 000 eqs. 5-6): for a curve T = μ(|w|) N w_x/|w| (eq. 6 with
     /// cos(arctan(w_y/w_x)) written as w_x/|w|, so that the sign of w_x survives) and
-    /// μ(|w|) N w_y/|w|, for Polach [`Polach::rolling_direction`]. Exactly
-    /// ([`ContactLaw::longitudinal`], 0) at w_y = 0.
+    /// μ(|w|) N w_y/|w|, for Polach [`Polach::rolling_direction`]. At w_y = 0 exactly
+    /// (μ(w_x) N, 0) (eq. 1) and Polach's longitudinal force.
     #[inline]
     pub fn rolling_direction<S: crate::real::Real>(
         &self,
