@@ -150,6 +150,25 @@ impl<'a> Lower<'a> {
         }
     }
 
+    /// Every quantity of a list, each checked by `each` under its field name `field[i]`; all
+    /// bad entries are reported, not just the first.
+    fn each_of(
+        &mut self,
+        list: &[Q],
+        field: &str,
+        mut each: impl FnMut(&mut Self, &Q, &str) -> Option<f64>,
+    ) -> Option<Vec<f64>> {
+        let mut out = Vec::with_capacity(list.len());
+        let mut ok = true;
+        for (i, q) in list.iter().enumerate() {
+            match each(self, q, &format!("{field}[{i}]")) {
+                Some(v) => out.push(v),
+                None => ok = false,
+            }
+        }
+        ok.then_some(out)
+    }
+
     /// A quantity that must be > 0 (or ≥ 0 with `allow_zero`).
     fn positive(&mut self, q: &Q, expect: Expect, field: &str, allow_zero: bool) -> Option<f64> {
         let v = self.q(q, expect, field)?;
@@ -2515,19 +2534,9 @@ fn lower_controllers(
         let rates = match &c.recovery_rates {
             None => Some([3000.0, 1500.0, 600.0]),
             Some(list) => {
-                let v: Option<Vec<f64>> = list
-                    .get()
-                    .iter()
-                    .enumerate()
-                    .map(|(k, q)| {
-                        l.positive(
-                            q,
-                            Expect::TORQUE_RATE,
-                            &f(&format!("recovery_rates[{k}]")),
-                            false,
-                        )
-                    })
-                    .collect();
+                let v = l.each_of(list.get(), &f("recovery_rates"), |l, q, k| {
+                    l.positive(q, Expect::TORQUE_RATE, k, false)
+                });
                 match v {
                     Some(v) if v.len() == 3 => Some([v[0], v[1], v[2]]),
                     Some(_) => {
@@ -2693,19 +2702,9 @@ fn lower_checks(l: &mut Lower, raw: &RawChecks) -> Option<ChecksSettings> {
     let band = match &raw.corrugation_band {
         None => Some(d.corrugation_band_m),
         Some(list) => {
-            let v: Option<Vec<f64>> = list
-                .get()
-                .iter()
-                .enumerate()
-                .map(|(i, q)| {
-                    l.positive(
-                        q,
-                        Expect::LENGTH,
-                        &format!("checks.corrugation_band[{i}]"),
-                        false,
-                    )
-                })
-                .collect();
+            let v = l.each_of(list.get(), "checks.corrugation_band", |l, q, k| {
+                l.positive(q, Expect::LENGTH, k, false)
+            });
             match v.as_deref() {
                 Some([a, b]) if a < b => Some((*a, *b)),
                 Some(_) => {
@@ -2845,11 +2844,9 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
     });
     let speeds: Option<Vec<f64>> = match &raw.output.speeds {
         None => Some(Vec::new()),
-        Some(list) => list
-            .iter()
-            .enumerate()
-            .map(|(i, q)| l.positive(q, Expect::SPEED, &format!("output.speeds[{i}]"), false))
-            .collect(),
+        Some(list) => l.each_of(list, "output.speeds", |l, q, k| {
+            l.positive(q, Expect::SPEED, k, false)
+        }),
     };
     let episode = l.opt_positive(
         &raw.output.slip_episode_threshold,

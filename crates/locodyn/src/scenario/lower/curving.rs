@@ -11,26 +11,19 @@ use crate::scenario::raw::{RawAxleTable, RawCurving, RawDrive, Sp};
 use crate::units::{parse_unit, Expect};
 use crate::vertical::RailSide;
 
-/// The SI values of a list of quantities.
+/// The SI values of a list of quantities (of either sign), not empty.
 fn list(
     l: &mut Lower,
     raw: &Sp<Vec<crate::scenario::raw::Q>>,
     expect: Expect,
     field: &str,
 ) -> Option<Vec<f64>> {
-    let mut out = Vec::with_capacity(raw.get().len());
-    let mut ok = true;
-    for (i, q) in raw.get().iter().enumerate() {
-        match l.q(q, expect, &format!("{field}[{i}]")) {
-            Some(v) => out.push(v),
-            None => ok = false,
-        }
-    }
-    if ok && out.is_empty() {
+    let out = l.each_of(raw.get(), field, |l, q, k| l.q(q, expect, k))?;
+    if out.is_empty() {
         l.err(raw.span(), format!("`{field}` is empty"), None);
         return None;
     }
-    ok.then_some(out)
+    Some(out)
 }
 
 /// A per-axle table; `expect` is the dimension of its values.
