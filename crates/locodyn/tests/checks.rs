@@ -109,7 +109,8 @@ fn summary_json_carries_every_check_and_metric() {
             "rail_corrugation_risk",
             "contact_pressure",
             "coupling_unbalance",
-            "fixed_step_stability"
+            "fixed_step_stability",
+            "fixed_step_damping"
         ]
     );
     for key in [
@@ -160,5 +161,43 @@ fn the_fixed_step_check_knows_where_rk4_is_stable() {
         c.messages
     );
     let c = check(&load(locodyn::DEFAULT_SCENARIO, &["stop.time=0.05 s"]));
+    assert_eq!(c.status, Status::Skipped);
+}
+
+/// ROS2 at 1 ms on SD1 damps its 54 Hz drive mode (added damping ratio 0.1, docs/kernel.md):
+/// the check names it with the step that would keep it below 0.01; at 0.1 ms it passes.
+#[test]
+fn the_damping_check_knows_what_ros2_damps() {
+    let check = |sc: &locodyn::scenario::Scenario| {
+        let r = sim::run(sc, &mut |_| {}).unwrap();
+        design_checks(sc, &r, &metrics(sc, &r))
+            .into_iter()
+            .find(|c| c.name == "fixed_step_damping")
+            .unwrap()
+    };
+    let sd1 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/sd1.toml"
+    ))
+    .unwrap();
+    let c = check(&load(&sd1, &["solver.method=\"ros2\"", "stop.time=0.05 s"]));
+    assert_eq!(c.status, Status::Warning, "{:?}", c.messages);
+    assert!(
+        c.messages
+            .iter()
+            .any(|m| m.contains("54.") && m.contains("use solver.step ≤")),
+        "{:?}",
+        c.messages
+    );
+    let c = check(&load(
+        &sd1,
+        &[
+            "solver.method=\"ros2\"",
+            "solver.step=0.1 ms",
+            "stop.time=0.05 s",
+        ],
+    ));
+    assert_eq!(c.status, Status::Passed, "{:?}", c.messages);
+    let c = check(&load(&sd1, &["stop.time=0.05 s"]));
     assert_eq!(c.status, Status::Skipped);
 }

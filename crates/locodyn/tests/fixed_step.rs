@@ -145,3 +145,80 @@ fn a_step_outside_the_stability_region_stops_and_keeps_the_record() {
     }
     assert!(r.series.len() > 1);
 }
+
+/// ROS2 (`solver.method = "ros2"`) on the two masses: the global error falls fourfold when the
+/// step is halved (second order), and the record between step ends, from the interpolant,
+/// stays within the step's error.
+#[test]
+fn two_masses_keep_second_order_accuracy_with_ros2() {
+    let (m1, m2, k, f): (f64, f64, f64, f64) = (80e3, 50e3, 2e6, 100e3);
+    let s_eq = f * m2 / (k * (m1 + m2));
+    let w = (k * (m1 + m2) / (m1 * m2)).sqrt();
+    let text = TWO_MASSES.replace("method = \"rk4\"", "method = \"ros2\"");
+    let error = |h: &str| {
+        let r = sim::run(&load(&text, &[&format!("solver.step={h}")]), &mut |_| {}).unwrap();
+        assert!(
+            r.ledger.balance_rel_error < 1e-4,
+            "{}",
+            r.ledger.balance_rel_error
+        );
+        let (t, s) = (
+            r.series.column("t_s").unwrap(),
+            r.series.column("coupler1_stroke_m").unwrap(),
+        );
+        let end = (s.last().unwrap() - s_eq * (1.0 - (w * t.last().unwrap()).cos())).abs();
+        let dense = t
+            .iter()
+            .zip(s)
+            .map(|(t, s)| (s - s_eq * (1.0 - (w * t).cos())).abs())
+            .fold(0.0, f64::max);
+        (end, dense)
+    };
+    let (e1, d1) = error("4 ms");
+    let (e2, _) = error("2 ms");
+    assert!(e1 / e2 > 3.6 && e1 / e2 < 4.4, "{e1} {e2}");
+    assert!(d1 < 2.0 * e1.max(1e-3 * s_eq), "{d1} {e1}");
+}
+
+/// The default mechatronic start at 1 ms, where RK4 chatters (|λ h| = 155 at walking pace):
+/// ROS2 is L-stable there, keeps the ledger and follows the adaptive TR-BDF2 run.
+#[test]
+fn ros2_is_stable_where_rk4_is_not() {
+    let set = ["stop.time=5 s", "output.interval=10 ms"];
+    let a = sim::run(&load(locodyn::DEFAULT_SCENARIO, &set), &mut |_| {}).unwrap();
+    let mut with = set.to_vec();
+    with.push("solver.method=\"ros2\"");
+    let b = sim::run(&load(locodyn::DEFAULT_SCENARIO, &with), &mut |_| {}).unwrap();
+    assert_eq!(b.stop, StopReason::Time);
+    assert_eq!(b.stats.steps, 5000);
+    assert!(
+        b.ledger.balance_rel_error < 1e-4,
+        "{}",
+        b.ledger.balance_rel_error
+    );
+    let v = |r: &RunResult| *r.series.column("v_mps").unwrap().last().unwrap();
+    assert!((v(&b) / v(&a) - 1.0).abs() < 1e-3, "{} {}", v(&b), v(&a));
+    let (fa, fb) = (
+        mean(&a, "tractive_force_total_n", 1.0, 5.0),
+        mean(&b, "tractive_force_total_n", 1.0, 5.0),
+    );
+    assert!((fb / fa - 1.0).abs() < 2e-3, "{fb} {fa}");
+}
+
+#[test]
+fn the_jacobian_interval_belongs_to_ros2() {
+    let o = vec![
+        Override::parse("solver.method=\"rk4\"").unwrap(),
+        Override::parse("solver.jacobian_interval=5 ms").unwrap(),
+    ];
+    let e = scenario::load("f.toml", TWO_MASSES, o).unwrap_err();
+    assert!(
+        format!("{e:?}").contains("belongs to method = \\\"ros2\\\""),
+        "{e:?}"
+    );
+    let o = vec![
+        Override::parse("solver.method=\"ros2\"").unwrap(),
+        Override::parse("solver.jacobian_interval=5 kg").unwrap(),
+    ];
+    assert!(scenario::load("f.toml", TWO_MASSES, o).is_err());
+}

@@ -84,3 +84,44 @@ fn on_the_class_5_track_a_stiff_coupling_starts_faster() {
     // docs/validation.md: 2.99e-2 and 6.34e-2 m/s² (seed 1).
     assert!(stiff > soft + 0.01, "{soft} {stiff}");
 }
+
+/// The benchmark's method (`benches/starting.rs`): ROS2 at one step per controller sample on
+/// the smooth track follows the adaptive TR-BDF2 run of the same start: a_v within 0.3 %, the
+/// mean tractive force after the ramp within 0.5 %, the controllers' cycle frequency within
+/// 10 % (over 60 s, docs/kernel.md: ROS2 2.32 Hz, TR-BDF2 at rtol 1e-6 2.36 Hz, converged
+/// 2.41 Hz), the ledger closed.
+#[test]
+fn ros2_at_one_step_per_sample_follows_the_adaptive_start() {
+    let sc_a = load(true, &[]);
+    let sc_b = load(true, &["solver.method=\"ros2\""]);
+    let (a, b) = (run(&sc_a), run(&sc_b));
+    let (ma, mb) = (
+        locodyn::analysis::metrics::metrics(&sc_a, &a),
+        locodyn::analysis::metrics::metrics(&sc_b, &b),
+    );
+    let (aa, ab) = (
+        ma.average_starting_acceleration_mps2,
+        mb.average_starting_acceleration_mps2,
+    );
+    assert!((ab / aa - 1.0).abs() < 3e-3, "{ab} {aa}");
+    let late_mean = |r: &RunResult| {
+        let t = r.series.column("t_s").unwrap();
+        let f = r.series.column("tractive_force_total_n").unwrap();
+        let late: Vec<f64> = (0..t.len())
+            .filter(|&i| t[i] > 14.0)
+            .map(|i| f[i])
+            .collect();
+        late.iter().sum::<f64>() / late.len() as f64
+    };
+    let (fa, fb) = (late_mean(&a), late_mean(&b));
+    assert!((fb / fa - 1.0).abs() < 5e-3, "{fb} {fa}");
+    let cycles = |m: &locodyn::analysis::metrics::Metrics| {
+        m.controller_cycle_frequency_hz
+            .iter()
+            .find(|(n, _)| n == "wsc1")
+            .and_then(|(_, f)| *f)
+            .expect("wsc1 cycles")
+    };
+    let (ca, cb) = (cycles(&ma), cycles(&mb));
+    assert!((cb / ca - 1.0).abs() < 0.1, "{cb} {ca}");
+}

@@ -123,7 +123,95 @@ pub fn design_checks(sc: &Scenario, r: &RunResult, metrics: &Metrics) -> Vec<Che
         pressure(sc, &system, r),
         unbalance(c, &system),
         fixed_step_stability(sc, &all),
+        fixed_step_damping(sc, &all),
     ]
+}
+
+/// The largest damping ratio the fixed-step Rosenbrock method may add to a mode before the
+/// check warns: of the order of a drive's own damping.
+const ROS2_ADDED_DAMPING: f64 = 0.01;
+
+/// The damping ratio that ROS2 (W = J) adds, at step h, to a mode of undamped angular
+/// frequency ω and damping ratio ζ: the log decrement per step of the exact solution,
+/// Re(λ) h, less that of the method, ln |R(λ h)|, over ω h. R(z) = 1 + 3/2 k1 + 1/2 k2 with
+/// k1 = z / (1 − γ z), k2 = (z (1 + k1) − 2 k1) / (1 − γ z), γ = 1 + 1/√2.
+pub fn ros2_added_damping(omega: f64, zeta: f64, h: f64) -> f64 {
+    use nalgebra::Complex;
+    let gamma = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
+    let z = Complex::new(-zeta * omega, omega * (1.0 - zeta * zeta).max(0.0).sqrt()) * h;
+    let one = Complex::new(1.0, 0.0);
+    let k1 = z / (one - z * gamma);
+    let k2 = (z * (one + k1) - k1 * 2.0) / (one - z * gamma);
+    let r = one + k1 * 1.5 + k2 * 0.5;
+    (z.re - r.norm().ln()) / (omega * h)
+}
+
+/// With fixed ROS2 steps: L-stable, so no mode blows up, but the oscillatory modes that the
+/// step resolves poorly are damped by the method. The check names every mode at the initial
+/// state to which ROS2 adds a damping ratio above 0.01, and the step that would keep it below.
+fn fixed_step_damping(sc: &Scenario, all: &Result<modes::Modes, String>) -> Check {
+    const NAME: &str = "fixed_step_damping";
+    if sc.solver.method != crate::scenario::SolverMethod::Ros2 {
+        return skipped(
+            NAME,
+            "only the fixed-step Rosenbrock method (ros2) damps modes".into(),
+        );
+    }
+    let m = match all {
+        Ok(m) => m,
+        Err(e) => return skipped(NAME, e.clone()),
+    };
+    let h = sc.solver.fixed_step_s;
+    let tau = 2.0 * std::f64::consts::PI;
+    // Identical drives share their modes: one finding each, with the states of all of them.
+    let mut modes: Vec<&modes::Mode> = m.modes.iter().collect();
+    modes.sort_by(|a, b| a.undamped_frequency_hz.total_cmp(&b.undamped_frequency_hz));
+    let mut merged: Vec<(f64, f64, Vec<String>)> = Vec::new();
+    for x in modes {
+        match merged.last_mut() {
+            Some((f, _, states)) if (x.undamped_frequency_hz - *f).abs() <= 1e-3 * *f => {
+                for st in &x.dominant {
+                    if !states.contains(st) {
+                        states.push(st.clone());
+                    }
+                }
+            }
+            _ => merged.push((x.undamped_frequency_hz, x.damping_ratio, x.dominant.clone())),
+        }
+    }
+    let mut findings = Vec::new();
+    for (frequency_hz, zeta, dominant) in merged {
+        let omega = tau * frequency_hz;
+        let added = ros2_added_damping(omega, zeta, h);
+        if added > ROS2_ADDED_DAMPING {
+            // The added damping grows with the step: bisection for the step at the limit.
+            let (mut lo, mut hi) = (0.0, h);
+            for _ in 0..50 {
+                let mid = 0.5 * (lo + hi);
+                if ros2_added_damping(omega, zeta, mid) > ROS2_ADDED_DAMPING {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            findings.push(format!(
+                "ros2 with solver.step = {} ms adds a damping ratio of {added:.3} to the mode at {:.2} Hz (its own {:.3}; {}): use solver.step ≤ {:.3} ms to keep it below {ROS2_ADDED_DAMPING}, or an adaptive method, where that mode matters",
+                h * 1e3,
+                frequency_hz,
+                zeta,
+                dominant.join(", "),
+                lo * 1e3
+            ));
+        }
+    }
+    verdict(
+        NAME,
+        findings,
+        format!(
+            "ros2 with solver.step = {} ms adds a damping ratio below {ROS2_ADDED_DAMPING} to every mode at the initial state",
+            h * 1e3
+        ),
+    )
 }
 
 /// RK4's stability bound on the real axis, |λ h| < 2.785 (on the imaginary axis 2.83).
@@ -135,8 +223,15 @@ const RK4_BOUND: f64 = 2.78;
 /// ledger shows the chatter; the check says which mode and what step would do.
 fn fixed_step_stability(sc: &Scenario, all: &Result<modes::Modes, String>) -> Check {
     const NAME: &str = "fixed_step_stability";
-    if sc.solver.method != crate::scenario::SolverMethod::Rk4 {
-        return skipped(NAME, "an adaptive method controls its own steps".into());
+    match sc.solver.method {
+        crate::scenario::SolverMethod::Rk4 => {}
+        crate::scenario::SolverMethod::Ros2 => {
+            return skipped(
+                NAME,
+                "ros2 is L-stable at any step (fixed_step_damping says what it damps)".into(),
+            )
+        }
+        _ => return skipped(NAME, "an adaptive method controls its own steps".into()),
     }
     let m = match all {
         Ok(m) => m,
@@ -424,5 +519,57 @@ mod tests {
         );
         let low = Ok(vec![(30.0, vec!["axle_twist_rad".to_string()])]);
         assert_eq!(corrugation(&c, &low, 20.0).status, Status::Passed);
+    }
+
+    /// ROS2 steps on the oscillator x'' + 2 ζ ω x' + ω² x = 0 in real arithmetic (2 × 2 solves
+    /// with W = J), its amplitude after N steps against exp(−(ζ + ζ_added) ω N h).
+    #[test]
+    fn the_added_damping_is_what_ros2_steps_do_to_an_oscillator() {
+        let gamma = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
+        for (f_hz, zeta, h) in [(66.0, 0.02, 1e-3), (291.0, 0.013, 1e-3), (24.0, 0.05, 1e-3)] {
+            let omega = 2.0 * std::f64::consts::PI * f_hz;
+            let j = [[0.0, 1.0], [-omega * omega, -2.0 * zeta * omega]];
+            // M = I − γ h J and its inverse.
+            let m = [
+                [1.0 - gamma * h * j[0][0], -gamma * h * j[0][1]],
+                [-gamma * h * j[1][0], 1.0 - gamma * h * j[1][1]],
+            ];
+            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+            let solve = |b: [f64; 2]| {
+                [
+                    (m[1][1] * b[0] - m[0][1] * b[1]) / det,
+                    (m[0][0] * b[1] - m[1][0] * b[0]) / det,
+                ]
+            };
+            let f = |y: [f64; 2]| {
+                [
+                    j[0][0] * y[0] + j[0][1] * y[1],
+                    j[1][0] * y[0] + j[1][1] * y[1],
+                ]
+            };
+            // The mode's energy norm, ω² x² + v², decays as exp(−2 (ζ + ζ_added) ω t).
+            let energy = |y: [f64; 2]| omega * omega * y[0] * y[0] + y[1] * y[1];
+            let predicted = ros2_added_damping(omega, zeta, h);
+            // About five decay times.
+            let steps = (5.0 / ((zeta + predicted) * omega * h)) as usize;
+            let mut y = [1.0, 0.0];
+            let e0 = energy(y);
+            for _ in 0..steps {
+                let k1 = solve(f(y));
+                let fy = f([y[0] + h * k1[0], y[1] + h * k1[1]]);
+                let k2 = solve([fy[0] - 2.0 * k1[0], fy[1] - 2.0 * k1[1]]);
+                y = [
+                    y[0] + h * (1.5 * k1[0] + 0.5 * k2[0]),
+                    y[1] + h * (1.5 * k1[1] + 0.5 * k2[1]),
+                ];
+            }
+            let t = steps as f64 * h;
+            // Averaged over the whole number of periods the energy norm ripples by little.
+            let measured = -(energy(y) / e0).ln() / (2.0 * omega * t) - zeta;
+            assert!(
+                (measured - predicted).abs() < 0.02 * predicted + 1e-4,
+                "{f_hz} Hz: measured {measured}, predicted {predicted}"
+            );
+        }
     }
 }

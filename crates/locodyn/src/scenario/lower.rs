@@ -2637,11 +2637,27 @@ fn lower_solver(l: &mut Lower, raw: &RawSolver) -> Option<SolverSettings> {
         d.fixed_step_s,
         false,
     );
+    let jacobian_interval = l.opt_positive(
+        &raw.jacobian_interval,
+        Expect::TIME,
+        "solver.jacobian_interval",
+        d.jacobian_interval_s,
+        false,
+    );
     if let (Some(q), Some(m)) = (&raw.step, method) {
-        if m != SolverMethod::Rk4 {
+        if !matches!(m, SolverMethod::Rk4 | SolverMethod::Ros2) {
             l.err(
                 q.0.span(),
-                "solver.step is the fixed step of method = \"rk4\"; the adaptive methods choose their own",
+                "solver.step is the fixed step of method = \"rk4\" or \"ros2\"; the adaptive methods choose their own",
+                None,
+            );
+        }
+    }
+    if let (Some(q), Some(m)) = (&raw.jacobian_interval, method) {
+        if m != SolverMethod::Ros2 {
+            l.err(
+                q.0.span(),
+                "solver.jacobian_interval belongs to method = \"ros2\"",
                 None,
             );
         }
@@ -2685,6 +2701,7 @@ fn lower_solver(l: &mut Lower, raw: &RawSolver) -> Option<SolverSettings> {
         atol: atol?,
         initial_step_s: h0?,
         fixed_step_s: step?,
+        jacobian_interval_s: jacobian_interval?,
         max_steps: max_steps?,
         initialisation: init?,
     })

@@ -206,10 +206,14 @@ pub enum SolverMethod {
     /// samples, without error control: for a case whose fastest mode lies in its stability
     /// region at that step (|λ h| < 2.78), checked against an adaptive method (docs/kernel.md).
     Rk4,
+    /// The second-order L-stable Rosenbrock-W method ROS2 with fixed steps aligned to the
+    /// controller samples, a Jacobian kept for `jacobian_interval_s`, without error control:
+    /// for stiff cases sampled at a fixed rate (docs/kernel.md).
+    Ros2,
 }
 
 impl SolverMethod {
-    pub const NAMES: [&'static str; 5] = ["tr_bdf2", "esdirk34", "bdf", "tsit45", "rk4"];
+    pub const NAMES: [&'static str; 6] = ["tr_bdf2", "esdirk34", "bdf", "tsit45", "rk4", "ros2"];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -218,6 +222,7 @@ impl SolverMethod {
             SolverMethod::Esdirk34 => "esdirk34",
             SolverMethod::Tsit45 => "tsit45",
             SolverMethod::Rk4 => "rk4",
+            SolverMethod::Ros2 => "ros2",
         }
     }
 
@@ -228,6 +233,7 @@ impl SolverMethod {
             "esdirk34" => Some(SolverMethod::Esdirk34),
             "tsit45" => Some(SolverMethod::Tsit45),
             "rk4" => Some(SolverMethod::Rk4),
+            "ros2" => Some(SolverMethod::Ros2),
             _ => None,
         }
     }
@@ -249,8 +255,10 @@ pub struct SolverSettings {
     /// Absolute tolerance as a fraction of each state's nominal magnitude.
     pub atol: f64,
     pub initial_step_s: f64,
-    /// The largest step of the fixed-step method [s].
+    /// The largest step of the fixed-step methods [s].
     pub fixed_step_s: f64,
+    /// How long the fixed-step Rosenbrock method keeps a Jacobian [s].
+    pub jacobian_interval_s: f64,
     pub max_steps: usize,
     pub initialisation: Initialisation,
 }
@@ -263,6 +271,7 @@ impl Default for SolverSettings {
             atol: 1e-8,
             initial_step_s: 1e-4,
             fixed_step_s: 1e-3,
+            jacobian_interval_s: 1e-2,
             max_steps: 10_000_000,
             initialisation: Initialisation::Given,
         }

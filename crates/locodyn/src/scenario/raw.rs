@@ -840,11 +840,13 @@ pub enum RawReference {
 #[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawSolver {
-    /// "tr_bdf2" (default), "esdirk34", "bdf", "tsit45" or "rk4" (fixed steps).
+    /// "tr_bdf2" (default), "esdirk34", "bdf", "tsit45", or with fixed steps "rk4" and "ros2".
     pub method: Option<SStr>,
-    /// The largest step of "rk4" (default 1 ms); every segment between controller samples and
-    /// breakpoints is cut into equal steps no longer than it.
+    /// The largest step of "rk4" and "ros2" (default 1 ms); every segment between controller
+    /// samples and breakpoints is cut into equal steps no longer than it.
     pub step: Option<Q>,
+    /// How long "ros2" keeps a Jacobian (default 10 ms; a breakpoint renews it too).
+    pub jacobian_interval: Option<Q>,
     pub rtol: Option<Q>,
     /// Absolute tolerance as a fraction of each state's nominal magnitude.
     pub atol: Option<Q>,

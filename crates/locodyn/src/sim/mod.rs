@@ -5,6 +5,7 @@ pub mod adhesion;
 pub mod controller;
 pub mod ledger;
 pub mod run;
+pub mod sparse;
 pub mod steady;
 pub mod system;
 

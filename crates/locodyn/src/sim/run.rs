@@ -9,6 +9,7 @@
 //! roots of diffsol's event function, located to solver precision.
 
 mod fixed;
+mod rosenbrock;
 
 use std::cell::{Cell, RefCell};
 use std::time::Instant;
@@ -721,6 +722,14 @@ struct Setup<'a> {
     jvp_count: &'a Cell<u64>,
 }
 
+/// The methods diffsol integrates, with error control.
+enum Adaptive {
+    Bdf,
+    TrBdf2,
+    Esdirk34,
+    Tsit45,
+}
+
 /// Builds the ODE problem with matrix type `Mat` and linear solver `Lin` and runs the loop.
 ///
 /// The Jacobian-vector product is exact (forward-mode duals). diffsol finds the Jacobian's
@@ -742,10 +751,21 @@ where
     for<'b> &'b Mat: std::ops::Mul<diffsol::Scale<f64>, Output = Mat>,
 {
     let sc = setup.sc;
-    if sc.solver.method == SolverMethod::Rk4 {
-        // Fixed steps: no diffsol problem to build.
-        return Ok(ctx.drive_fixed(setup, book, progress));
-    }
+    // Fixed steps: no diffsol problem to build.
+    let adaptive = match sc.solver.method {
+        SolverMethod::Rk4 => {
+            let mut rk4 = fixed::Rk4::new(ctx.system.len());
+            return Ok(ctx.drive_fixed(setup, book, progress, &mut rk4));
+        }
+        SolverMethod::Ros2 => {
+            let mut ros2 = rosenbrock::Ros2::new(ctx, setup);
+            return Ok(ctx.drive_fixed(setup, book, progress, &mut ros2));
+        }
+        SolverMethod::Bdf => Adaptive::Bdf,
+        SolverMethod::TrBdf2 => Adaptive::TrBdf2,
+        SolverMethod::Esdirk34 => Adaptive::Esdirk34,
+        SolverMethod::Tsit45 => Adaptive::Tsit45,
+    };
     let sys = ctx.system;
     let n = sys.len();
     let inputs = ctx.inputs;
@@ -821,20 +841,19 @@ where
         .map_err(|e| SetupError(format!("cannot build the ODE problem: {e}")))?;
     problem.ode_options.max_number_timesteps = sc.solver.max_steps;
     problem.ode_options.max_error_test_failures = 60;
-    let r = match sc.solver.method {
-        SolverMethod::Bdf => problem
+    let r = match adaptive {
+        Adaptive::Bdf => problem
             .bdf::<Lin>()
             .map(|mut s| ctx.drive(&mut s, book, progress)),
-        SolverMethod::TrBdf2 => problem
+        Adaptive::TrBdf2 => problem
             .tr_bdf2::<Lin>()
             .map(|mut s| ctx.drive(&mut s, book, progress)),
-        SolverMethod::Esdirk34 => problem
+        Adaptive::Esdirk34 => problem
             .esdirk34::<Lin>()
             .map(|mut s| ctx.drive(&mut s, book, progress)),
-        SolverMethod::Tsit45 => problem
+        Adaptive::Tsit45 => problem
             .tsit45()
             .map(|mut s| ctx.drive(&mut s, book, progress)),
-        SolverMethod::Rk4 => Ok(ctx.drive_fixed(setup, book, progress)),
     };
     r.map_err(|e| SetupError(format!("cannot start the solver: {e}")))
 }

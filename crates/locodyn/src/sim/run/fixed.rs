@@ -12,21 +12,85 @@ use std::time::Instant;
 use super::{Book, Failure, Loop, Outcome, Setup, SolverStats, StopReason};
 use crate::sim::system::{V, X};
 
-/// The buffers of one RK4 step (allocated once).
-struct Stages {
-    k1: Vec<f64>,
+/// A one-step method with fixed steps, driven by [`Loop::drive_fixed`].
+pub(super) trait Stepper {
+    /// One step from (t0, y) to t1: the state at t1 into `y1` and f(t0, y) into `f0` (the
+    /// interpolant's slope at the step's start). An error stops the run with its message.
+    fn step(
+        &mut self,
+        lp: &Loop,
+        t0: f64,
+        t1: f64,
+        y: &[f64],
+        f0: &mut [f64],
+        y1: &mut [f64],
+    ) -> Result<(), String>;
+
+    /// A discontinuity of the right-hand side (a breakpoint of the line or the schedule) at
+    /// the start of the next step.
+    fn discontinuity(&mut self) {}
+
+    /// The linear-solver setups so far (for the statistics).
+    fn factorisations(&self) -> usize {
+        0
+    }
+}
+
+/// The classic fourth-order Runge-Kutta method.
+pub(super) struct Rk4 {
     k2: Vec<f64>,
     k3: Vec<f64>,
     k4: Vec<f64>,
     tmp: Vec<f64>,
-    /// f at the step's end, for the interpolant, when it is needed.
+}
+
+impl Rk4 {
+    pub(super) fn new(n: usize) -> Rk4 {
+        Rk4 {
+            k2: vec![0.0; n],
+            k3: vec![0.0; n],
+            k4: vec![0.0; n],
+            tmp: vec![0.0; n],
+        }
+    }
+}
+
+impl Stepper for Rk4 {
+    fn step(
+        &mut self,
+        lp: &Loop,
+        t0: f64,
+        t1: f64,
+        y: &[f64],
+        k1: &mut [f64],
+        y1: &mut [f64],
+    ) -> Result<(), String> {
+        let h = t1 - t0;
+        lp.eval(t0, y, k1);
+        axpy(&mut self.tmp, y, 0.5 * h, k1);
+        lp.eval(t0 + 0.5 * h, &self.tmp, &mut self.k2);
+        axpy(&mut self.tmp, y, 0.5 * h, &self.k2);
+        lp.eval(t0 + 0.5 * h, &self.tmp, &mut self.k3);
+        axpy(&mut self.tmp, y, h, &self.k3);
+        lp.eval(t1, &self.tmp, &mut self.k4);
+        for (i, out) in y1.iter_mut().enumerate() {
+            *out = y[i] + h / 6.0 * (k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
+        }
+        Ok(())
+    }
+}
+
+/// The buffers of the driver (allocated once).
+struct Stages {
+    /// f at the step's start and end, for the interpolant (f1 when it is needed).
+    f0: Vec<f64>,
     f1: Vec<f64>,
     y1: Vec<f64>,
     dense: Vec<f64>,
 }
 
 /// out = y + a k.
-fn axpy(out: &mut [f64], y: &[f64], a: f64, k: &[f64]) {
+pub(super) fn axpy(out: &mut [f64], y: &[f64], a: f64, k: &[f64]) {
     for ((o, y), k) in out.iter_mut().zip(y).zip(k) {
         *o = y + a * k;
     }
@@ -45,7 +109,7 @@ fn hermite(y0: &[f64], f0: &[f64], y1: &[f64], f1: &[f64], h: f64, s: f64, out: 
 }
 
 impl Loop<'_> {
-    fn eval(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+    pub(super) fn eval(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.rhs_count.set(self.rhs_count.get() + 1);
         self.system.rhs(t, y, &self.inputs.borrow(), dy);
     }
@@ -64,11 +128,12 @@ impl Loop<'_> {
         ]
     }
 
-    pub(super) fn drive_fixed(
+    pub(super) fn drive_fixed<S: Stepper>(
         &self,
         setup: &Setup,
         book: &mut Book,
         progress: &mut dyn FnMut(f64),
+        stepper: &mut S,
     ) -> Outcome {
         let (controllers, rec, log) = (
             &mut *book.controllers,
@@ -79,11 +144,7 @@ impl Loop<'_> {
         let h_max = setup.sc.solver.fixed_step_s;
         let mut y = setup.y0.to_vec();
         let mut st = Stages {
-            k1: vec![0.0; n],
-            k2: vec![0.0; n],
-            k3: vec![0.0; n],
-            k4: vec![0.0; n],
-            tmp: vec![0.0; n],
+            f0: vec![0.0; n],
             f1: vec![0.0; n],
             y1: vec![0.0; n],
             dense: vec![0.0; n],
@@ -96,6 +157,7 @@ impl Loop<'_> {
         let stop = 'outer: loop {
             while bp_index < self.time_bps.len() && self.time_bps[bp_index] <= t + tol(t) {
                 bp_index += 1;
+                stepper.discontinuity();
             }
             let t_next = self
                 .time_bps
@@ -121,15 +183,12 @@ impl Loop<'_> {
                 }
                 let t0 = t_seg + j as f64 * h;
                 let t1 = if j + 1 == m { t_next } else { t0 + h };
-                self.eval(t0, &y, &mut st.k1);
-                axpy(&mut st.tmp, &y, 0.5 * h, &st.k1);
-                self.eval(t0 + 0.5 * h, &st.tmp, &mut st.k2);
-                axpy(&mut st.tmp, &y, 0.5 * h, &st.k2);
-                self.eval(t0 + 0.5 * h, &st.tmp, &mut st.k3);
-                axpy(&mut st.tmp, &y, h, &st.k3);
-                self.eval(t1, &st.tmp, &mut st.k4);
-                for (i, out) in st.y1.iter_mut().enumerate() {
-                    *out = y[i] + h / 6.0 * (st.k1[i] + 2.0 * (st.k2[i] + st.k3[i]) + st.k4[i]);
+                if let Err(message) = stepper.step(self, t0, t1, &y, &mut st.f0, &mut st.y1) {
+                    break 'outer StopReason::Failure(Failure {
+                        time_s: t0,
+                        state: None,
+                        message,
+                    });
                 }
                 steps += 1;
                 if let Some(f) = self.check_finite(&st.y1, t1) {
@@ -143,7 +202,7 @@ impl Loop<'_> {
                     let (mut a, mut b) = (0.0, 1.0);
                     for _ in 0..60 {
                         let s = 0.5 * (a + b);
-                        hermite(&y, &st.k1, &st.y1, &st.f1, h, s, &mut st.dense);
+                        hermite(&y, &st.f0, &st.y1, &st.f1, h, s, &mut st.dense);
                         if self.events(setup, &st.dense)[k] > 0.0 {
                             a = s;
                         } else {
@@ -152,7 +211,7 @@ impl Loop<'_> {
                     }
                     let te = t0 + b * h;
                     self.record_fixed(rec, controllers, &y, &mut st, h, t0, te);
-                    hermite(&y, &st.k1, &st.y1, &st.f1, h, b, &mut st.dense);
+                    hermite(&y, &st.f0, &st.y1, &st.f1, h, b, &mut st.dense);
                     y.copy_from_slice(&st.dense);
                     t = te;
                     break 'outer if k == 0 {
@@ -182,7 +241,7 @@ impl Loop<'_> {
                                 self.eval(t1, &st.y1, &mut st.f1);
                                 have_f1 = true;
                             }
-                            hermite(&y, &st.k1, &st.y1, &st.f1, h, (tr - t0) / h, &mut st.dense);
+                            hermite(&y, &st.f0, &st.y1, &st.f1, h, (tr - t0) / h, &mut st.dense);
                             rec.push(self.system, controllers, tr, &st.dense);
                         }
                         rec.next_index += 1;
@@ -228,7 +287,7 @@ impl Loop<'_> {
                 rejected_steps: 0,
                 rhs_evaluations: 0,
                 jacobian_vector_products: 0,
-                linear_solver_setups: 0,
+                linear_solver_setups: stepper.factorisations(),
                 restarts,
             },
         }
@@ -249,7 +308,7 @@ impl Loop<'_> {
     ) {
         while rec.next_time() <= t_end {
             let tr = rec.next_time();
-            hermite(y0, &st.k1, &st.y1, &st.f1, h, (tr - t0) / h, &mut st.dense);
+            hermite(y0, &st.f0, &st.y1, &st.f1, h, (tr - t0) / h, &mut st.dense);
             rec.push(self.system, controllers, tr, &st.dense);
             rec.next_index += 1;
         }

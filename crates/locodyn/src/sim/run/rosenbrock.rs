@@ -1,0 +1,358 @@
+//! The fixed-step linearly implicit driver (`solver.method = "ros2"`): the two-stage Rosenbrock-W
+//! method ROS2 of Verwer, Spee, Blom and Hundsdorfer (SIAM J. Sci. Comput. 20, 1999), with
+//! γ = 1 + 1/√2:
+//!
+//! ```text
+//! (I − γ h W) k1 = f(t_n, y_n)
+//! (I − γ h W) k2 = f(t_n + h, y_n + h k1) − 2 k1
+//! y_{n+1} = y_n + h (3/2 k1 + 1/2 k2)
+//! ```
+//!
+//! It is second order for any matrix W and L-stable for W = ∂f/∂y, so W can be a Jacobian kept
+//! over several steps (`solver.jacobian_interval`, renewed at every breakpoint of the line or
+//! the schedule), the quadratures of the ledger need no rows in it (W's rows for them are
+//! zero: they are integrated by the method's explicit part, k = f − 2 k1 on their rows), and the
+//! time dependence of f needs no column. A stale W keeps the method stable while it is within
+//! a factor of about four of the Jacobian on the stiff modes (|R(z, w)| < 1 for w/z in
+//! [0.25, 4] and z → −∞; docs/kernel.md).
+//!
+//! The Jacobian over the dynamic states is evaluated exactly by forward-mode duals, one
+//! right-hand side per colour of its columns; its pattern is the union over the system's
+//! probe states, found once. Each step costs two right-hand sides and two sparse triangular
+//! solves; a new Jacobian one dual right-hand side per colour and a factorisation.
+
+use std::cell::Cell;
+
+use num_dual::Dual64;
+
+use super::fixed::Stepper;
+use super::{Loop, Setup};
+use crate::sim::sparse::{Pattern, SparseLu};
+
+/// γ of ROS2: 1 + 1/√2, the L-stable choice.
+const GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
+
+/// The Jacobian of the dynamic states: its pattern, colourings and values.
+///
+/// Most of a drive network is linear (inertias, springs, dampers, gears): their columns are the
+/// same at every state. Only the columns that differ between the probe states (the contacts'
+/// speeds, the couplers' strokes, the speeds of the resistances) are evaluated again at a
+/// renewal, with a colouring of their own, which needs fewer colours than the whole.
+struct ColouredJacobian {
+    pattern: Pattern,
+    /// The columns of every colour, for the whole Jacobian.
+    colours: Vec<Vec<usize>>,
+    /// The columns of every colour, for the columns that vary.
+    varying: Vec<Vec<usize>>,
+    /// For every column, its rows with the position of the entry in `values`.
+    columns: Vec<Vec<(usize, usize)>>,
+    values: Vec<f64>,
+}
+
+/// The columns of every colour of a colouring.
+fn groups(colour: &[Option<usize>], count: usize) -> Vec<Vec<usize>> {
+    let mut out = vec![Vec::new(); count];
+    for (j, c) in colour.iter().enumerate() {
+        if let Some(c) = c {
+            out[*c].push(j);
+        }
+    }
+    out
+}
+
+impl ColouredJacobian {
+    /// The pattern of ∂f/∂y over the states 0..m (the dynamic states) at the probe states, by
+    /// NaN directions: an entry is in the pattern if a NaN in its column reaches its row. A
+    /// column varies if its entries differ between the probe states by more than rounding.
+    fn new(lp: &Loop, probes: &[Vec<f64>], m: usize, yd: &mut [Dual64], dd: &mut [Dual64]) -> Self {
+        let mut entries = Vec::new();
+        {
+            let inputs = lp.inputs.borrow();
+            for j in 0..m {
+                for p in probes {
+                    for (d, &v) in yd.iter_mut().zip(p) {
+                        *d = Dual64::from(v);
+                    }
+                    yd[j].eps = f64::NAN;
+                    lp.system.rhs(0.0, yd, &inputs, dd);
+                    entries.extend((0..m).filter(|&i| dd[i].eps.is_nan()).map(|i| (i, j)));
+                }
+            }
+        }
+        let pattern = Pattern::new(m, entries);
+        let (colour, count) = pattern.colour_columns();
+        let colour: Vec<Option<usize>> = colour.into_iter().map(Some).collect();
+        let mut columns = vec![Vec::new(); m];
+        for i in 0..m {
+            for &j in pattern.row(i) {
+                columns[j].push((i, pattern.position(i, j).expect("in the pattern")));
+            }
+        }
+        let mut jac = ColouredJacobian {
+            values: vec![0.0; pattern.nnz()],
+            pattern,
+            colours: groups(&colour, count),
+            varying: Vec::new(),
+            columns,
+        };
+        let mut first: Option<Vec<f64>> = None;
+        let mut differs = vec![false; m];
+        for p in probes {
+            jac.evaluate_groups(lp, 0.0, p, yd, dd, false);
+            match &first {
+                None => first = Some(jac.values.clone()),
+                Some(f) => {
+                    for (j, col) in jac.columns.iter().enumerate() {
+                        differs[j] |= col.iter().any(|&(_, k)| {
+                            let (a, b) = (f[k], jac.values[k]);
+                            (a - b).abs() > 1e-12 * a.abs().max(b.abs())
+                        });
+                    }
+                }
+            }
+        }
+        let (colour, count) = jac.pattern.colour_some_columns(&differs);
+        jac.varying = groups(&colour, count);
+        jac
+    }
+
+    /// Evaluates the Jacobian's columns (all, or the varying ones only) at (t, y); returns the
+    /// number of dual right-hand sides.
+    fn evaluate_groups(
+        &mut self,
+        lp: &Loop,
+        t: f64,
+        y: &[f64],
+        yd: &mut [Dual64],
+        dd: &mut [Dual64],
+        varying_only: bool,
+    ) -> u64 {
+        let inputs = lp.inputs.borrow();
+        for (d, &v) in yd.iter_mut().zip(y) {
+            *d = Dual64::from(v);
+        }
+        let groups = if varying_only {
+            &self.varying
+        } else {
+            &self.colours
+        };
+        for cols in groups {
+            for &j in cols {
+                yd[j].eps = 1.0;
+            }
+            lp.system.rhs(t, yd, &inputs, dd);
+            for &j in cols {
+                yd[j].eps = 0.0;
+                for &(i, p) in &self.columns[j] {
+                    self.values[p] = dd[i].eps;
+                }
+            }
+        }
+        groups.len() as u64
+    }
+}
+
+/// The ROS2 stepper with its Jacobian, factorisation and stage buffers.
+pub(super) struct Ros2<'a> {
+    /// The dynamic states 0..m take part in W; the ledger's quadratures from m on do not.
+    m: usize,
+    jacobian: ColouredJacobian,
+    diagonal: Vec<usize>,
+    /// I − γ h W in the pattern's order.
+    matrix: Vec<f64>,
+    lu: SparseLu,
+    /// The step of the last factorisation (NaN before the first).
+    h_factored: f64,
+    /// When the Jacobian is renewed next.
+    next_jacobian_s: f64,
+    interval_s: f64,
+    factorisations: usize,
+    dual_evaluations: &'a Cell<u64>,
+    yd: Vec<Dual64>,
+    dd: Vec<Dual64>,
+    k1: Vec<f64>,
+    k2: Vec<f64>,
+    stage: Vec<f64>,
+}
+
+impl<'a> Ros2<'a> {
+    pub(super) fn new(lp: &Loop, setup: &Setup<'a>) -> Ros2<'a> {
+        let n = lp.system.len();
+        let m = lp.system.first_ledger_state();
+        let mut yd = vec![Dual64::from(0.0); n];
+        let mut dd = vec![Dual64::from(0.0); n];
+        let probes = lp.system.sparsity_probe_states(setup.y0);
+        let jacobian = ColouredJacobian::new(lp, &probes, m, &mut yd, &mut dd);
+        setup
+            .jvp_count
+            .set(setup.jvp_count.get() + ((m + jacobian.colours.len()) * probes.len()) as u64);
+        let lu = SparseLu::new(&jacobian.pattern);
+        Ros2 {
+            m,
+            diagonal: jacobian.pattern.diagonal_positions(),
+            matrix: vec![0.0; jacobian.pattern.nnz()],
+            jacobian,
+            lu,
+            h_factored: f64::NAN,
+            next_jacobian_s: f64::NEG_INFINITY,
+            interval_s: setup.sc.solver.jacobian_interval_s,
+            factorisations: 0,
+            dual_evaluations: setup.jvp_count,
+            yd,
+            dd,
+            k1: vec![0.0; n],
+            k2: vec![0.0; n],
+            stage: vec![0.0; n],
+        }
+    }
+
+    /// A new Jacobian at (t, y) if it is due, and a factorisation of I − γ h W if W or the
+    /// step changed (a W-method tolerates the step of the last factorisation within 20 %).
+    fn prepare(&mut self, lp: &Loop, t: f64, h: f64, y: &[f64]) -> Result<(), String> {
+        let renew = t >= self.next_jacobian_s;
+        if renew {
+            // The first evaluation takes every column, the renewals the varying ones.
+            let first = self.h_factored.is_nan();
+            let evaluations =
+                self.jacobian
+                    .evaluate_groups(lp, t, y, &mut self.yd, &mut self.dd, !first);
+            self.dual_evaluations
+                .set(self.dual_evaluations.get() + evaluations);
+            self.next_jacobian_s = t + self.interval_s;
+        }
+        // Before the first factorisation h_factored is NaN and the ratio is no number.
+        let step_changed =
+            (h / self.h_factored - 1.0).abs().partial_cmp(&0.2) != Some(std::cmp::Ordering::Less);
+        if renew || step_changed {
+            let gh = GAMMA * h;
+            for (a, &j) in self.matrix.iter_mut().zip(&self.jacobian.values) {
+                *a = -gh * j;
+            }
+            for &p in &self.diagonal {
+                self.matrix[p] += 1.0;
+            }
+            self.lu.factor(&self.matrix).map_err(|e| {
+                format!(
+                    "the iteration matrix I - gamma h J of ros2 is singular at the state {} (pivot {:e}); a smaller solver.step may do",
+                    lp.system.state_names()[e.row],
+                    e.pivot
+                )
+            })?;
+            self.h_factored = h;
+            self.factorisations += 1;
+        }
+        Ok(())
+    }
+}
+
+impl Stepper for Ros2<'_> {
+    fn step(
+        &mut self,
+        lp: &Loop,
+        t0: f64,
+        t1: f64,
+        y: &[f64],
+        f0: &mut [f64],
+        y1: &mut [f64],
+    ) -> Result<(), String> {
+        let h = t1 - t0;
+        self.prepare(lp, t0, h, y)?;
+        let m = self.m;
+        lp.eval(t0, y, f0);
+        self.k1.copy_from_slice(f0);
+        self.lu.solve(&mut self.k1[..m]);
+        super::fixed::axpy(&mut self.stage, y, h, &self.k1);
+        lp.eval(t1, &self.stage, &mut self.k2);
+        for (k2, &k1) in self.k2.iter_mut().zip(&self.k1) {
+            *k2 -= 2.0 * k1;
+        }
+        self.lu.solve(&mut self.k2[..m]);
+        for (i, out) in y1.iter_mut().enumerate() {
+            *out = y[i] + h * (1.5 * self.k1[i] + 0.5 * self.k2[i]);
+        }
+        Ok(())
+    }
+
+    fn discontinuity(&mut self) {
+        self.next_jacobian_s = f64::NEG_INFINITY;
+    }
+
+    fn factorisations(&self) -> usize {
+        self.factorisations
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::cell::{Cell, RefCell};
+
+    use super::*;
+    use crate::sim::system::System;
+
+    /// The coloured Jacobian, evaluated a column group at a time, equals the dense Jacobian of
+    /// the modal analysis (one dual right-hand side per column) on the default mechatronic
+    /// start (four drives on a Bo-Bo, 20 wagons on draft gears), at a state away from the
+    /// initial one.
+    #[test]
+    fn the_coloured_jacobian_is_the_dense_one() {
+        let sc = crate::scenario::load("default", crate::DEFAULT_SCENARIO, vec![])
+            .expect("the default scenario")
+            .0;
+        let system = System::new(&sc);
+        let inputs = RefCell::new(system.default_inputs());
+        let (rhs_count, jvp_count) = (Cell::new(0), Cell::new(0));
+        let lp = Loop {
+            system: &system,
+            stop_time: 1.0,
+            time_bps: &[],
+            inputs: &inputs,
+            rhs_count: &rhs_count,
+        };
+        let y0 = system.initial_state(0.0, 2.0);
+        let setup = Setup {
+            sc: &sc,
+            y0: &y0,
+            x_start: 0.0,
+            atol: Vec::new(),
+            jvp_count: &jvp_count,
+        };
+        let mut ros2 = Ros2::new(&lp, &setup);
+        let m = ros2.m;
+        let j = &ros2.jacobian;
+        assert!(j.colours.len() < m / 2, "{} colours", j.colours.len());
+        assert!(
+            j.varying.len() < j.colours.len(),
+            "{} of {}",
+            j.varying.len(),
+            j.colours.len()
+        );
+        // Another state: the nodes and wheelsets off their rolling speeds, springs wound up.
+        let y: Vec<f64> = y0
+            .iter()
+            .zip(system.nominal())
+            .enumerate()
+            .map(|(i, (v, n))| v + 0.1 * n * ((i as f64) * 1.3).sin())
+            .collect();
+        // The constant columns from the probe states, the varying ones at y.
+        ros2.jacobian
+            .evaluate_groups(&lp, 0.0, &y0, &mut ros2.yd, &mut ros2.dd, false);
+        ros2.jacobian
+            .evaluate_groups(&lp, 0.0, &y, &mut ros2.yd, &mut ros2.dd, true);
+        let all: Vec<usize> = (0..m).collect();
+        let dense = crate::analysis::modes::jacobian(&system, &y, &inputs.borrow(), &all);
+        let p = &ros2.jacobian.pattern;
+        for i in 0..m {
+            for j in 0..m {
+                let coloured = p.position(i, j).map_or(0.0, |k| ros2.jacobian.values[k]);
+                let scale = dense.row(i).amax().max(1e-300);
+                assert!(
+                    (coloured - dense[(i, j)]).abs() <= 1e-12 * scale,
+                    "({}, {}): {coloured} against {}",
+                    system.state_names()[i],
+                    system.state_names()[j],
+                    dense[(i, j)]
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,462 @@
+//! Sparse linear algebra of the linearly implicit fixed-step method: the Jacobian's pattern,
+//! its column colouring (one dual-number right-hand side per colour gives all the columns of
+//! that colour) and an LU factorisation with a fixed pattern and pivot order.
+//!
+//! The iteration matrix I − γ h J of a drive network and a train is a block-arrow matrix (each
+//! drive's block coupled to its vehicle's speed) with a banded chain (the wagons' speeds and
+//! coupler strokes); it is refactored every few milliseconds of simulated time with the same
+//! pattern. A general sparse LU (partial pivoting, symbolic work, permutations at each solve)
+//! costs microseconds per solve for ~100 unknowns; here the ordering (minimum degree on the
+//! symmetric pattern) and the fill are computed once, and a factorisation or a solve touches
+//! only the factor's nonzeros. Pivots are taken on the diagonal in that order: I − γ h J of
+//! the mechanics is far from singular for the steps the method is used with (the identity
+//! dominates the damping and contact rows; the twist rows' coupling to the speeds adds
+//! (γ h)² k / I > 0 to the speeds' pivots). A pivot that is nevertheless too small is reported,
+//! never divided by.
+
+/// The pattern of a square sparse matrix, row by row (compressed sparse rows, columns sorted).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pattern {
+    n: usize,
+    row_start: Vec<usize>,
+    cols: Vec<usize>,
+}
+
+impl Pattern {
+    /// The pattern with the entries (row, col) of `entries` (duplicates allowed) and the
+    /// whole diagonal.
+    pub fn new(n: usize, entries: impl IntoIterator<Item = (usize, usize)>) -> Pattern {
+        let mut rows: Vec<Vec<usize>> = (0..n).map(|i| vec![i]).collect();
+        for (i, j) in entries {
+            assert!(i < n && j < n, "entry ({i}, {j}) outside {n} x {n}");
+            rows[i].push(j);
+        }
+        let mut row_start = Vec::with_capacity(n + 1);
+        let mut cols = Vec::new();
+        row_start.push(0);
+        for mut r in rows {
+            r.sort_unstable();
+            r.dedup();
+            cols.extend(r);
+            row_start.push(cols.len());
+        }
+        Pattern { n, row_start, cols }
+    }
+
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The number of entries.
+    pub fn nnz(&self) -> usize {
+        self.cols.len()
+    }
+
+    /// The columns of row i.
+    pub fn row(&self, i: usize) -> &[usize] {
+        &self.cols[self.row_start[i]..self.row_start[i + 1]]
+    }
+
+    /// The position of entry (i, j) in the row-major value array, if it is in the pattern.
+    pub fn position(&self, i: usize, j: usize) -> Option<usize> {
+        let r = self.row(i);
+        r.binary_search(&j).ok().map(|k| self.row_start[i] + k)
+    }
+
+    /// The position of the diagonal entry of every row.
+    pub fn diagonal_positions(&self) -> Vec<usize> {
+        (0..self.n)
+            .map(|i| self.position(i, i).expect("the pattern holds the diagonal"))
+            .collect()
+    }
+
+    /// A colouring of the columns such that no two columns of one colour share a row: the
+    /// colour of every column and the number of colours (greedy, columns with the most entries
+    /// first).
+    pub fn colour_columns(&self) -> (Vec<usize>, usize) {
+        let (colour, count) = self.colour_some_columns(&vec![true; self.n]);
+        (
+            colour
+                .into_iter()
+                .map(|c| c.expect("all coloured"))
+                .collect(),
+            count,
+        )
+    }
+
+    /// The same colouring of the columns j with `selected[j]` only (the others get none).
+    pub fn colour_some_columns(&self, selected: &[bool]) -> (Vec<Option<usize>>, usize) {
+        let n = self.n;
+        let mut col_rows: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for i in 0..n {
+            for &j in self.row(i) {
+                col_rows[j].push(i);
+            }
+        }
+        let mut order: Vec<usize> = (0..n).filter(|&j| selected[j]).collect();
+        order.sort_by_key(|&j| std::cmp::Reverse(col_rows[j].len()));
+        const NONE: usize = usize::MAX;
+        let mut colour = vec![NONE; n];
+        // forbidden[c] == j: colour c is taken by a column sharing a row with column j.
+        let mut forbidden: Vec<usize> = Vec::new();
+        let mut count = 0;
+        for &j in &order {
+            for &i in &col_rows[j] {
+                for &k in self.row(i) {
+                    if colour[k] != NONE {
+                        forbidden[colour[k]] = j;
+                    }
+                }
+            }
+            let c = (0..count).find(|&c| forbidden[c] != j).unwrap_or_else(|| {
+                forbidden.push(NONE);
+                count += 1;
+                count - 1
+            });
+            colour[j] = c;
+        }
+        let colour = colour
+            .into_iter()
+            .map(|c| (c != NONE).then_some(c))
+            .collect();
+        (colour, count)
+    }
+}
+
+/// A pivot too small to divide by at a factorisation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SingularPivot {
+    /// The row (in the matrix's own numbering).
+    pub row: usize,
+    pub pivot: f64,
+}
+
+/// The LU factorisation of matrices with one fixed pattern: ordering and fill computed once,
+/// then any number of numeric factorisations and solves that allocate nothing.
+#[derive(Clone, Debug)]
+pub struct SparseLu {
+    n: usize,
+    /// perm[k]: the matrix row and column eliminated k-th.
+    perm: Vec<usize>,
+    /// The factor, rows in elimination order, columns in elimination numbering and sorted:
+    /// the entries left of the diagonal are L's (unit diagonal not stored), the diagonal and
+    /// right of it U's.
+    row_start: Vec<usize>,
+    cols: Vec<usize>,
+    diag: Vec<usize>,
+    values: Vec<f64>,
+    /// Where every entry of the matrix's pattern lands in `values`.
+    scatter: Vec<usize>,
+    /// 1 / U's diagonal.
+    inverse_pivot: Vec<f64>,
+    work: Vec<f64>,
+    x: Vec<f64>,
+}
+
+impl SparseLu {
+    /// The symbolic factorisation of matrices with pattern `a`.
+    pub fn new(a: &Pattern) -> SparseLu {
+        let n = a.len();
+        let perm = minimum_degree(a);
+        let mut inv = vec![0; n];
+        for (k, &p) in perm.iter().enumerate() {
+            inv[p] = k;
+        }
+        // Symbolic elimination, row by row in elimination order: row k's pattern is A's row
+        // plus, for every L entry j < k (in increasing order), U's row j right of its diagonal.
+        let mut row_start = vec![0];
+        let mut cols: Vec<usize> = Vec::new();
+        let mut diag = Vec::with_capacity(n);
+        let mut mark = vec![usize::MAX; n];
+        let mut row: Vec<usize> = Vec::new();
+        for (k, &pk) in perm.iter().enumerate() {
+            row.clear();
+            for &j in a.row(pk) {
+                let jj = inv[j];
+                mark[jj] = k;
+                row.push(jj);
+            }
+            // Walk L's columns in increasing order while fill is added.
+            let mut j = 0;
+            while j < k {
+                if mark[j] == k {
+                    let (s, e) = (diag[j] + 1, row_start[j + 1]);
+                    for &c in &cols[s..e] {
+                        if mark[c] != k {
+                            mark[c] = k;
+                            row.push(c);
+                        }
+                    }
+                }
+                j += 1;
+            }
+            row.sort_unstable();
+            let d = row
+                .binary_search(&k)
+                .expect("the diagonal is in the pattern");
+            diag.push(cols.len() + d);
+            cols.extend_from_slice(&row);
+            row_start.push(cols.len());
+        }
+        let mut scatter = Vec::with_capacity(a.nnz());
+        for i in 0..n {
+            let k = inv[i];
+            let r = &cols[row_start[k]..row_start[k + 1]];
+            for &j in a.row(i) {
+                let p = r
+                    .binary_search(&inv[j])
+                    .expect("A's entries are in the factor");
+                scatter.push(row_start[k] + p);
+            }
+        }
+        let nnz = cols.len();
+        SparseLu {
+            n,
+            perm,
+            row_start,
+            cols,
+            diag,
+            values: vec![0.0; nnz],
+            scatter,
+            inverse_pivot: vec![0.0; n],
+            work: vec![0.0; n],
+            x: vec![0.0; n],
+        }
+    }
+
+    /// The number of nonzeros of L + U.
+    pub fn factor_nnz(&self) -> usize {
+        self.cols.len()
+    }
+
+    /// Factorises the matrix with values `a` (in the pattern's row-major order). A pivot
+    /// smaller than 1e-12 of its row's largest entry is an error, and the factor is unusable.
+    pub fn factor(&mut self, a: &[f64]) -> Result<(), SingularPivot> {
+        assert_eq!(a.len(), self.scatter.len(), "values of the pattern");
+        self.values.fill(0.0);
+        for (&p, &v) in self.scatter.iter().zip(a) {
+            self.values[p] = v;
+        }
+        for k in 0..self.n {
+            let (s, e) = (self.row_start[k], self.row_start[k + 1]);
+            let mut scale = 0.0f64;
+            for p in s..e {
+                self.work[self.cols[p]] = self.values[p];
+                scale = scale.max(self.values[p].abs());
+            }
+            for p in s..self.diag[k] {
+                let j = self.cols[p];
+                let l = self.work[j] * self.inverse_pivot[j];
+                self.work[j] = l;
+                for q in self.diag[j] + 1..self.row_start[j + 1] {
+                    self.work[self.cols[q]] -= l * self.values[q];
+                }
+            }
+            for p in s..e {
+                let c = self.cols[p];
+                self.values[p] = self.work[c];
+                self.work[c] = 0.0;
+            }
+            let pivot = self.values[self.diag[k]];
+            // Also a NaN pivot: no comparison with it holds.
+            if pivot.abs().partial_cmp(&(1e-12 * scale)) != Some(std::cmp::Ordering::Greater) {
+                return Err(SingularPivot {
+                    row: self.perm[k],
+                    pivot,
+                });
+            }
+            self.inverse_pivot[k] = 1.0 / pivot;
+        }
+        Ok(())
+    }
+
+    /// Solves A x = b in place (b in the matrix's own numbering) with the last factorisation.
+    pub fn solve(&mut self, b: &mut [f64]) {
+        let x = &mut self.x;
+        for (xk, &p) in x.iter_mut().zip(&self.perm) {
+            *xk = b[p];
+        }
+        for k in 0..self.n {
+            let (s, d) = (self.row_start[k], self.diag[k]);
+            let mut sum = x[k];
+            for (v, &c) in self.values[s..d].iter().zip(&self.cols[s..d]) {
+                sum -= v * x[c];
+            }
+            x[k] = sum;
+        }
+        for k in (0..self.n).rev() {
+            let (d, e) = (self.diag[k], self.row_start[k + 1]);
+            let mut sum = x[k];
+            for (v, &c) in self.values[d + 1..e].iter().zip(&self.cols[d + 1..e]) {
+                sum -= v * x[c];
+            }
+            x[k] = sum * self.inverse_pivot[k];
+        }
+        for (&xk, &p) in x.iter().zip(&self.perm) {
+            b[p] = xk;
+        }
+    }
+}
+
+/// A minimum-degree elimination order of the symmetric pattern A + Aᵀ (ties to the lowest
+/// index): the order in which eliminating creates the least fill, greedily.
+fn minimum_degree(a: &Pattern) -> Vec<usize> {
+    let n = a.len();
+    let mut adj: Vec<Vec<bool>> = vec![vec![false; n]; n];
+    let edges = (0..n).flat_map(|i| a.row(i).iter().map(move |&j| (i, j)));
+    for (i, j) in edges.filter(|(i, j)| i != j) {
+        adj[i][j] = true;
+        adj[j][i] = true;
+    }
+    let mut degree: Vec<usize> = adj
+        .iter()
+        .map(|r| r.iter().filter(|&&b| b).count())
+        .collect();
+    let mut done = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    let mut nbrs = Vec::new();
+    for _ in 0..n {
+        let v = (0..n)
+            .filter(|&i| !done[i])
+            .min_by_key(|&i| (degree[i], i))
+            .expect("a node is left");
+        done[v] = true;
+        order.push(v);
+        nbrs.clear();
+        nbrs.extend((0..n).filter(|&i| !done[i] && adj[v][i]));
+        for &i in &nbrs {
+            adj[i][v] = false;
+            for &j in &nbrs {
+                if i != j && !adj[i][j] {
+                    adj[i][j] = true;
+                }
+            }
+            degree[i] = adj[i].iter().zip(&done).filter(|(&b, &d)| b && !d).count();
+        }
+    }
+    order
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    /// A block-arrow matrix with a banded tail, as the iteration matrix of drives on a train:
+    /// blocks of `b` states each coupled to state 0, then a chain.
+    fn arrow(blocks: usize, b: usize, chain: usize) -> (Pattern, Vec<f64>, DMatrix<f64>) {
+        let n = 1 + blocks * b + chain;
+        let mut m = DMatrix::zeros(n, n);
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for k in 0..blocks {
+            let s = 1 + k * b;
+            for i in s..s + b {
+                for j in s..s + b {
+                    m[(i, j)] = rnd();
+                }
+                m[(i, 0)] = rnd();
+                m[(0, i)] = rnd();
+            }
+        }
+        let c0 = 1 + blocks * b;
+        for i in c0..n {
+            m[(i, i - 1)] = rnd();
+            m[(i - 1, i)] = rnd();
+        }
+        for i in 0..n {
+            m[(i, i)] = 4.0 + 2.0 * b as f64 + rnd();
+        }
+        m[(0, 0)] += 2.0 * blocks as f64;
+        let entries: Vec<(usize, usize)> = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .filter(|&(i, j)| m[(i, j)] != 0.0)
+            .collect();
+        let p = Pattern::new(n, entries);
+        let values: Vec<f64> = (0..n)
+            .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)).collect::<Vec<_>>())
+            .map(|(i, j)| m[(i, j)])
+            .collect();
+        (p, values, m)
+    }
+
+    #[test]
+    fn the_factorisation_solves_as_a_dense_lu_does() {
+        for (blocks, b, chain) in [(1, 1, 0), (4, 5, 0), (6, 6, 30), (0, 1, 50)] {
+            let (p, values, m) = arrow(blocks, b, chain);
+            let mut lu = SparseLu::new(&p);
+            lu.factor(&values).expect("regular");
+            let n = p.len();
+            let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+            let mut x = rhs.clone();
+            lu.solve(&mut x);
+            let dense = m
+                .clone()
+                .lu()
+                .solve(&DVector::from_vec(rhs.clone()))
+                .unwrap();
+            for i in 0..n {
+                assert!((x[i] - dense[i]).abs() < 1e-12 * dense.amax(), "{i}");
+            }
+            // A refactorisation with other values uses the same pattern.
+            let scaled: Vec<f64> = values.iter().map(|v| 2.0 * v).collect();
+            lu.factor(&scaled).expect("regular");
+            let mut x2 = rhs.clone();
+            lu.solve(&mut x2);
+            for i in 0..n {
+                assert!((x2[i] - 0.5 * dense[i]).abs() < 1e-12 * dense.amax());
+            }
+        }
+    }
+
+    #[test]
+    fn minimum_degree_keeps_an_arrow_free_of_fill() {
+        // Eliminating the hub first would fill the whole matrix; the order leaves it last.
+        let (p, _, _) = arrow(6, 6, 30);
+        let lu = SparseLu::new(&p);
+        assert_eq!(lu.factor_nnz(), p.nnz());
+    }
+
+    #[test]
+    fn a_zero_pivot_is_reported_not_divided_by() {
+        let p = Pattern::new(2, [(0, 1), (1, 0)]);
+        let mut lu = SparseLu::new(&p);
+        // [[0, 1], [1, 0]] needs a row exchange, which a fixed pivot order does not make.
+        let err = lu.factor(&[0.0, 1.0, 1.0, 0.0]).unwrap_err();
+        assert_eq!(err.pivot, 0.0);
+    }
+
+    #[test]
+    fn columns_of_one_colour_share_no_row() {
+        let (p, _, _) = arrow(6, 6, 30);
+        let (colour, count) = p.colour_columns();
+        for i in 0..p.len() {
+            let cs: Vec<usize> = p.row(i).iter().map(|&j| colour[j]).collect();
+            let mut sorted = cs.clone();
+            sorted.sort_unstable();
+            sorted.dedup();
+            assert_eq!(
+                sorted.len(),
+                cs.len(),
+                "row {i} has two columns of one colour"
+            );
+        }
+        // A row's columns all differ in colour, so the hub's row (1 + 36 entries) sets the
+        // least count; the chain's columns reuse the blocks' colours.
+        let widest = (0..p.len()).map(|i| p.row(i).len()).max().unwrap();
+        assert_eq!(widest, 37);
+        assert!((widest..p.len() - 20).contains(&count), "{count} colours");
+        // A tridiagonal matrix takes three.
+        let (chain, _, _) = arrow(0, 1, 50);
+        assert_eq!(chain.colour_columns().1, 3);
+    }
+}
