@@ -4,6 +4,11 @@
 //! how its cost grows with the wagons and the drives. The FRA class 5 irregularity with its
 //! vertical wheel-track models is timed on its own: its 330 Hz contact mode sets the step.
 //!
+//! The 60 s case runs with the adaptive TR-BDF2 of the shipped scenario (rtol 1e-6) and with
+//! the fixed-step ROS2 at one and two steps per controller sample (`solver.method = "ros2"`,
+//! `solver.step` 1 ms and 0.5 ms; docs/kernel.md gives their accuracy against a converged run);
+//! the growth with wagons and drives is timed with ROS2 at 0.5 ms.
+//!
 //! Run: `cargo bench -p locodyn --bench starting`. Report real-time factors (simulated over
 //! wall time), not absolute times: the machines are shared.
 
@@ -17,7 +22,13 @@ const PATH: &str = concat!(
 
 /// The scenario with `drives` of its six axles, `wagons` wagons, with or without the vertical
 /// models and the irregularity, run for `seconds`.
-fn variant(drives: usize, wagons: usize, vertical: bool, seconds: f64) -> Scenario {
+fn variant(
+    drives: usize,
+    wagons: usize,
+    vertical: bool,
+    seconds: f64,
+    solver: &[&str],
+) -> Scenario {
     let text = std::fs::read_to_string(PATH).expect("scenarios/wu_starting.toml");
     let mut doc: toml::Table = text.parse().expect("valid TOML");
     let keep = |name: &str, prefix: &str| {
@@ -67,11 +78,12 @@ fn variant(drives: usize, wagons: usize, vertical: bool, seconds: f64) -> Scenar
     } else {
         "train.consist=[\"loco\"]".to_string()
     };
-    let o = vec![
+    let mut o = vec![
         Override::parse(&consist).unwrap(),
         Override::parse(&format!("stop.time={seconds} s")).unwrap(),
         Override::parse("output.interval=10 ms").unwrap(),
     ];
+    o.extend(solver.iter().map(|s| Override::parse(s).unwrap()));
     scenario::load("wu_starting", &text, o).expect("valid").0
 }
 
@@ -96,25 +108,38 @@ fn time_loop(c: &mut Criterion, group: &str, cases: Vec<(String, Scenario)>) {
 
 fn starting(c: &mut Criterion) {
     // The case of the issue: all six drives, 15 wagons, 60 s.
+    let ros2_1ms = ["solver.method=\"ros2\""];
+    let ros2_05ms = ["solver.method=\"ros2\"", "solver.step=0.5 ms"];
     time_loop(
         c,
         "starting_60s",
-        vec![("6_drives_15_wagons".into(), variant(6, 15, false, 60.0))],
+        vec![
+            ("tr_bdf2".into(), variant(6, 15, false, 60.0, &[])),
+            ("ros2_1ms".into(), variant(6, 15, false, 60.0, &ros2_1ms)),
+            ("ros2_0.5ms".into(), variant(6, 15, false, 60.0, &ros2_05ms)),
+        ],
     );
     // Growth with the wagons (six drives) and with the drives (15 wagons), 20 s each.
     let mut cases = Vec::new();
     for w in [0, 5, 15, 30] {
-        cases.push((format!("6_drives_{w}_wagons"), variant(6, w, false, 20.0)));
+        cases.push((
+            format!("6_drives_{w}_wagons"),
+            variant(6, w, false, 20.0, &ros2_05ms),
+        ));
     }
     for d in [1, 2, 4] {
-        cases.push((format!("{d}_drives_15_wagons"), variant(d, 15, false, 20.0)));
+        cases.push((
+            format!("{d}_drives_15_wagons"),
+            variant(d, 15, false, 20.0, &ros2_05ms),
+        ));
     }
-    time_loop(c, "starting_20s", cases);
-    // With the irregularity and the vertical models, 2 s.
+    time_loop(c, "starting_20s_ros2_0.5ms", cases);
+    // With the irregularity and the vertical models, 2 s, adaptive (their 330 Hz contact
+    // mode would be damped by ROS2 at these steps: the design check fixed_step_damping).
     time_loop(
         c,
         "starting_vertical_2s",
-        vec![("6_drives_15_wagons".into(), variant(6, 15, true, 2.0))],
+        vec![("6_drives_15_wagons".into(), variant(6, 15, true, 2.0, &[]))],
     );
 }
 
