@@ -89,31 +89,39 @@ interval = "3 ms"
 /// step is halved; the record between step ends comes from the cubic interpolant.
 #[test]
 fn two_masses_keep_fourth_order_accuracy() {
-    let (m1, m2, k, f): (f64, f64, f64, f64) = (80e3, 50e3, 2e6, 100e3);
-    let s_eq = f * m2 / (k * (m1 + m2));
-    let w = (k * (m1 + m2) / (m1 * m2)).sqrt();
-    let error = |h: &str| {
-        let r = sim::run(
-            &load(TWO_MASSES, &[&format!("solver.step={h}")]),
-            &mut |_| {},
-        )
-        .unwrap();
-        let (t, s) = (
-            r.series.column("t_s").unwrap(),
-            r.series.column("coupler1_stroke_m").unwrap(),
-        );
-        let end = (s.last().unwrap() - s_eq * (1.0 - (w * t.last().unwrap()).cos())).abs();
-        let dense = t
-            .iter()
-            .zip(s)
-            .map(|(t, s)| (s - s_eq * (1.0 - (w * t).cos())).abs())
-            .fold(0.0, f64::max);
-        (end, dense)
-    };
-    let (e1, d1) = error("20 ms");
-    let (e2, _) = error("10 ms");
+    let (e1, d1) = two_mass_errors(TWO_MASSES, "20 ms");
+    let (e2, _) = two_mass_errors(TWO_MASSES, "10 ms");
     assert!(e1 / e2 > 12.0 && e1 / e2 < 20.0, "{e1} {e2}");
-    assert!(d1 < 1e-3 * s_eq, "{d1}");
+    assert!(d1 < 1e-3 * two_mass_stroke().0, "{d1}");
+}
+
+/// The static stroke s_eq and the angular frequency ω of the two masses.
+fn two_mass_stroke() -> (f64, f64) {
+    let (m1, m2, k, f): (f64, f64, f64, f64) = (80e3, 50e3, 2e6, 100e3);
+    (f * m2 / (k * (m1 + m2)), (k * (m1 + m2) / (m1 * m2)).sqrt())
+}
+
+/// The two masses at step h: the error against s(t) = s_eq (1 − cos ω t) at the end and the
+/// largest over the record; the ledger closed.
+fn two_mass_errors(text: &str, h: &str) -> (f64, f64) {
+    let (s_eq, w) = two_mass_stroke();
+    let r = sim::run(&load(text, &[&format!("solver.step={h}")]), &mut |_| {}).unwrap();
+    assert!(
+        r.ledger.balance_rel_error < 1e-4,
+        "{}",
+        r.ledger.balance_rel_error
+    );
+    let (t, s) = (
+        r.series.column("t_s").unwrap(),
+        r.series.column("coupler1_stroke_m").unwrap(),
+    );
+    let end = (s.last().unwrap() - s_eq * (1.0 - (w * t.last().unwrap()).cos())).abs();
+    let dense = t
+        .iter()
+        .zip(s)
+        .map(|(t, s)| (s - s_eq * (1.0 - (w * t).cos())).abs())
+        .fold(0.0, f64::max);
+    (end, dense)
 }
 
 #[test]
@@ -151,33 +159,11 @@ fn a_step_outside_the_stability_region_stops_and_keeps_the_record() {
 /// stays within the step's error.
 #[test]
 fn two_masses_keep_second_order_accuracy_with_ros2() {
-    let (m1, m2, k, f): (f64, f64, f64, f64) = (80e3, 50e3, 2e6, 100e3);
-    let s_eq = f * m2 / (k * (m1 + m2));
-    let w = (k * (m1 + m2) / (m1 * m2)).sqrt();
     let text = TWO_MASSES.replace("method = \"rk4\"", "method = \"ros2\"");
-    let error = |h: &str| {
-        let r = sim::run(&load(&text, &[&format!("solver.step={h}")]), &mut |_| {}).unwrap();
-        assert!(
-            r.ledger.balance_rel_error < 1e-4,
-            "{}",
-            r.ledger.balance_rel_error
-        );
-        let (t, s) = (
-            r.series.column("t_s").unwrap(),
-            r.series.column("coupler1_stroke_m").unwrap(),
-        );
-        let end = (s.last().unwrap() - s_eq * (1.0 - (w * t.last().unwrap()).cos())).abs();
-        let dense = t
-            .iter()
-            .zip(s)
-            .map(|(t, s)| (s - s_eq * (1.0 - (w * t).cos())).abs())
-            .fold(0.0, f64::max);
-        (end, dense)
-    };
-    let (e1, d1) = error("4 ms");
-    let (e2, _) = error("2 ms");
+    let (e1, d1) = two_mass_errors(&text, "4 ms");
+    let (e2, _) = two_mass_errors(&text, "2 ms");
     assert!(e1 / e2 > 3.6 && e1 / e2 < 4.4, "{e1} {e2}");
-    assert!(d1 < 2.0 * e1.max(1e-3 * s_eq), "{d1} {e1}");
+    assert!(d1 < 2.0 * e1.max(1e-3 * two_mass_stroke().0), "{d1} {e1}");
 }
 
 /// The default mechatronic start at 1 ms, where RK4 chatters (|λ h| = 155 at walking pace):

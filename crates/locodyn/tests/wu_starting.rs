@@ -43,6 +43,17 @@ fn run(sc: &Scenario) -> RunResult {
     r
 }
 
+/// The mean total tractive force after the ramp has met the adhesion limit (t > 14 s).
+fn late_mean_force(r: &RunResult) -> f64 {
+    let t = r.series.column("t_s").unwrap();
+    let f = r.series.column("tractive_force_total_n").unwrap();
+    let late: Vec<f64> = (0..t.len())
+        .filter(|&i| t[i] > 14.0)
+        .map(|i| f[i])
+        .collect();
+    late.iter().sum::<f64>() / late.len() as f64
+}
+
 #[test]
 fn on_a_smooth_track_the_controllers_hold_the_adhesion_limit() {
     let sc = load(true, &[]);
@@ -62,13 +73,7 @@ fn on_a_smooth_track_the_controllers_hold_the_adhesion_limit() {
         "{}",
         m.average_starting_acceleration_mps2
     );
-    let t = r.series.column("t_s").unwrap();
-    let f = r.series.column("tractive_force_total_n").unwrap();
-    let late: Vec<f64> = (0..t.len())
-        .filter(|&i| t[i] > 14.0)
-        .map(|i| f[i])
-        .collect();
-    let mean = late.iter().sum::<f64>() / late.len() as f64;
+    let mean = late_mean_force(&r);
     assert!(mean > 600e3 && mean < 660e3, "{mean}");
 }
 
