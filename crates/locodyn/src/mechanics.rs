@@ -307,6 +307,9 @@ pub struct PlacedMotor {
 #[derive(Clone, Debug)]
 pub struct Network {
     pub nodes: Vec<Node>,
+    /// 1 / the nodes' inertias and 1 / the masses: the right-hand side multiplies.
+    pub inverse_inertia: Vec<f64>,
+    pub inverse_mass: Vec<f64>,
     pub springs: Vec<Spring>,
     pub masses: Vec<Mass>,
     pub links: Vec<Link>,
@@ -761,11 +764,18 @@ impl Network {
             p.motor_loss += out.motor_loss_w;
             p.converter_loss += out.converter_loss_w;
         }
-        for (k, node) in self.nodes.iter().enumerate() {
-            dy[self.omega0 + k] = dy[self.omega0 + k] / node.inertia_kgm2;
+        let (n, m) = (self.nodes.len(), self.masses.len());
+        for (d, &r) in dy[self.omega0..self.omega0 + n]
+            .iter_mut()
+            .zip(&self.inverse_inertia)
+        {
+            *d = *d * r;
         }
-        for (k, m) in self.masses.iter().enumerate() {
-            dy[self.mass0 + k] = dy[self.mass0 + k] / m.mass_kg;
+        for (d, &r) in dy[self.mass0..self.mass0 + m]
+            .iter_mut()
+            .zip(&self.inverse_mass)
+        {
+            *d = *d * r;
         }
         p
     }

@@ -158,6 +158,9 @@ pub struct System {
     /// The inertia of each vehicle's speed state [kg]: its mass and rotating mass less the
     /// drives' translational masses, which move on their own states.
     vehicle_inertia_kg: Vec<f64>,
+    /// 1 / vehicle_inertia_kg: the right-hand side multiplies (a division per vehicle was a
+    /// tenth of a long train's right-hand side).
+    inverse_vehicle_inertia: Vec<f64>,
     /// The inertia of a rigid train's speed state [kg].
     rigid_inertia_kg: f64,
     /// Each axle's drive and wheels, for the axle signals.
@@ -353,6 +356,8 @@ impl System {
                 }
             }
             networks.push(Network {
+                inverse_inertia: d.nodes.iter().map(|n| 1.0 / n.inertia_kgm2).collect(),
+                inverse_mass: d.masses.iter().map(|m| 1.0 / m.mass_kg).collect(),
                 vertical: d.vertical.clone(),
                 vertical0,
                 nodes: d.nodes.clone(),
@@ -456,6 +461,7 @@ impl System {
             curving_columns: Vec::new(),
             signal_count: 0,
             g: sc.constants.g,
+            inverse_vehicle_inertia: vehicle_inertia_kg.iter().map(|m| 1.0 / m).collect(),
             vehicle_inertia_kg,
             rigid_inertia_kg,
             train,
@@ -1222,7 +1228,7 @@ impl System {
                     let f = self.train.vehicle_forces(i, front, v);
                     let veh = &self.train.vehicles[i];
                     dy[iv] = (dy[iv] - f.resistance - f.curve_resistance - f.gravity)
-                        / self.vehicle_inertia_kg[i];
+                        * self.inverse_vehicle_inertia[i];
                     dy[c.ledger0 + 3 * i] = f.resistance * v;
                     dy[c.ledger0 + 3 * i + 1] = f.curve_resistance * v;
                     dy[c.ledger0 + 3 * i + 2] = -(f.gravity * v);
