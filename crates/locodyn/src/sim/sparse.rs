@@ -78,7 +78,7 @@ impl Pattern {
     /// colour of every column and the number of colours (greedy, columns with the most entries
     /// first).
     pub fn colour_columns(&self) -> (Vec<usize>, usize) {
-        let (colour, count) = self.colour_some_columns(&vec![true; self.n]);
+        let (colour, count) = self.colour_entries(&vec![true; self.nnz()]);
         (
             colour
                 .into_iter()
@@ -88,16 +88,26 @@ impl Pattern {
         )
     }
 
-    /// The same colouring of the columns j with `selected[j]` only (the others get none).
-    pub fn colour_some_columns(&self, selected: &[bool]) -> (Vec<Option<usize>>, usize) {
+    /// A colouring of the columns for the entries with `selected[p]` (p a position of the
+    /// row-major values): two columns share a colour unless a row holds a selected entry of
+    /// both. A column without a selected entry gets none. With all entries selected it is the
+    /// colouring of [`Pattern::colour_columns`]; with the entries that vary only, the other
+    /// entries of a row are known, and a colour's sum over a row less them is its entry.
+    pub fn colour_entries(&self, selected: &[bool]) -> (Vec<Option<usize>>, usize) {
+        assert_eq!(selected.len(), self.nnz(), "a flag per entry");
         let n = self.n;
+        // The selected entries by column (rows) and by row (columns).
         let mut col_rows: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut row_cols: Vec<Vec<usize>> = vec![Vec::new(); n];
         for i in 0..n {
-            for &j in self.row(i) {
-                col_rows[j].push(i);
+            for (k, &j) in self.row(i).iter().enumerate() {
+                if selected[self.row_start[i] + k] {
+                    col_rows[j].push(i);
+                    row_cols[i].push(j);
+                }
             }
         }
-        let mut order: Vec<usize> = (0..n).filter(|&j| selected[j]).collect();
+        let mut order: Vec<usize> = (0..n).filter(|&j| !col_rows[j].is_empty()).collect();
         order.sort_by_key(|&j| std::cmp::Reverse(col_rows[j].len()));
         const NONE: usize = usize::MAX;
         let mut colour = vec![NONE; n];
@@ -106,7 +116,7 @@ impl Pattern {
         let mut count = 0;
         for &j in &order {
             for &i in &col_rows[j] {
-                for &k in self.row(i) {
+                for &k in &row_cols[i] {
                     if colour[k] != NONE {
                         forbidden[colour[k]] = j;
                     }
@@ -154,7 +164,14 @@ pub struct SparseLu {
     /// 1 / U's diagonal.
     inverse_pivot: Vec<f64>,
     work: Vec<f64>,
-    x: Vec<f64>,
+    /// The solve as flat lists of updates b[i] −= v b[j] in the matrix's own numbering: L's
+    /// entries by column, then (after b /= U's diagonal) those of U with its rows divided by
+    /// their pivots, by column from the last. One loop each, without a branch per row: the
+    /// rows of a drive network are short and of every length.
+    lower: Vec<(usize, usize, usize)>,
+    upper: Vec<(usize, usize, usize)>,
+    lower_values: Vec<f64>,
+    upper_values: Vec<f64>,
 }
 
 impl SparseLu {
@@ -214,9 +231,33 @@ impl SparseLu {
             }
         }
         let nnz = cols.len();
+        // (row, column, position) in elimination numbering, then ordered for the solve.
+        let mut lower = Vec::new();
+        let mut upper = Vec::new();
+        for k in 0..n {
+            for (p, &c) in cols
+                .iter()
+                .enumerate()
+                .take(row_start[k + 1])
+                .skip(row_start[k])
+            {
+                if c < k {
+                    lower.push((k, c, p));
+                } else if c > k {
+                    upper.push((k, c, p));
+                }
+            }
+        }
+        lower.sort_by_key(|&(k, c, _)| (c, k));
+        upper.sort_by_key(|&(k, c, _)| (std::cmp::Reverse(c), k));
+        let to_matrix = |ops: Vec<(usize, usize, usize)>| -> Vec<(usize, usize, usize)> {
+            ops.into_iter()
+                .map(|(k, c, p)| (perm[k], perm[c], p))
+                .collect()
+        };
+        let (lower, upper) = (to_matrix(lower), to_matrix(upper));
         SparseLu {
             n,
-            perm,
             row_start,
             cols,
             diag,
@@ -224,7 +265,11 @@ impl SparseLu {
             scatter,
             inverse_pivot: vec![0.0; n],
             work: vec![0.0; n],
-            x: vec![0.0; n],
+            lower_values: vec![0.0; lower.len()],
+            upper_values: vec![0.0; upper.len()],
+            lower,
+            upper,
+            perm,
         }
     }
 
@@ -271,33 +316,31 @@ impl SparseLu {
             }
             self.inverse_pivot[k] = 1.0 / pivot;
         }
+        for (v, &(_, _, p)) in self.lower_values.iter_mut().zip(&self.lower) {
+            *v = self.values[p];
+        }
+        // U's rows divided by their pivots: the row of matrix row i is the one eliminated at
+        // the position of i in perm, whose pivot is inverse_pivot there.
+        for (k, &i) in self.perm.iter().enumerate() {
+            self.work[i] = self.inverse_pivot[k];
+        }
+        for (v, &(i, _, p)) in self.upper_values.iter_mut().zip(&self.upper) {
+            *v = self.values[p] * self.work[i];
+        }
+        self.work.fill(0.0);
         Ok(())
     }
 
     /// Solves A x = b in place (b in the matrix's own numbering) with the last factorisation.
-    pub fn solve(&mut self, b: &mut [f64]) {
-        let x = &mut self.x;
-        for (xk, &p) in x.iter_mut().zip(&self.perm) {
-            *xk = b[p];
+    pub fn solve(&self, b: &mut [f64]) {
+        for (&(i, j, _), &v) in self.lower.iter().zip(&self.lower_values) {
+            b[i] -= v * b[j];
         }
-        for k in 0..self.n {
-            let (s, d) = (self.row_start[k], self.diag[k]);
-            let mut sum = x[k];
-            for (v, &c) in self.values[s..d].iter().zip(&self.cols[s..d]) {
-                sum -= v * x[c];
-            }
-            x[k] = sum;
+        for (k, &i) in self.perm.iter().enumerate() {
+            b[i] *= self.inverse_pivot[k];
         }
-        for k in (0..self.n).rev() {
-            let (d, e) = (self.diag[k], self.row_start[k + 1]);
-            let mut sum = x[k];
-            for (v, &c) in self.values[d + 1..e].iter().zip(&self.cols[d + 1..e]) {
-                sum -= v * x[c];
-            }
-            x[k] = sum * self.inverse_pivot[k];
-        }
-        for (&xk, &p) in x.iter().zip(&self.perm) {
-            b[p] = xk;
+        for (&(i, j, _), &v) in self.upper.iter().zip(&self.upper_values) {
+            b[i] -= v * b[j];
         }
     }
 }

@@ -34,19 +34,28 @@ const GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
 
 /// The Jacobian of the dynamic states: its pattern, colourings and values.
 ///
-/// Most of a drive network is linear (inertias, springs, dampers, gears): their columns are the
-/// same at every state. Only the columns that differ between the probe states (the contacts'
-/// speeds, the couplers' strokes, the speeds of the resistances) are evaluated again at a
-/// renewal, with a colouring of their own, which needs fewer colours than the whole.
+/// Most of a drive network is linear (inertias, springs, dampers, gears): their entries are the
+/// same at every state. Only the entries that differ between the probe states (the contacts'
+/// slopes, the couplers', the resistances') are evaluated again at a renewal, with a colouring
+/// of their own: two columns may share a colour where a row holds a constant entry of one of
+/// them, whose known value is taken off the colour's sum. On the seed-002 start that is 4
+/// colours against 16 for the whole Jacobian.
 struct ColouredJacobian {
     pattern: Pattern,
     /// The columns of every colour, for the whole Jacobian.
     colours: Vec<Vec<usize>>,
-    /// The columns of every colour, for the columns that vary.
-    varying: Vec<Vec<usize>>,
+    /// The renewal: the colours of the varying entries.
+    renewal: Vec<RenewalColour>,
     /// For every column, its rows with the position of the entry in `values`.
     columns: Vec<Vec<(usize, usize)>>,
     values: Vec<f64>,
+}
+
+/// One colour of the renewal: its columns, seeded together, and the varying entries it yields
+/// as (row, position in `values`, the sum of the constant entries of its other columns there).
+struct RenewalColour {
+    columns: Vec<usize>,
+    entries: Vec<(usize, usize, f64)>,
 }
 
 /// The columns of every colour of a colouring.
@@ -62,8 +71,8 @@ fn groups(colour: &[Option<usize>], count: usize) -> Vec<Vec<usize>> {
 
 impl ColouredJacobian {
     /// The pattern of ∂f/∂y over the states 0..m (the dynamic states) at the probe states, by
-    /// NaN directions: an entry is in the pattern if a NaN in its column reaches its row. A
-    /// column varies if its entries differ between the probe states by more than rounding.
+    /// NaN directions: an entry is in the pattern if a NaN in its column reaches its row. An
+    /// entry varies if it differs between the probe states by more than rounding.
     fn new(lp: &Loop, probes: &[Vec<f64>], m: usize, yd: &mut [Dual64], dd: &mut [Dual64]) -> Self {
         let mut entries = Vec::new();
         {
@@ -92,51 +101,62 @@ impl ColouredJacobian {
             values: vec![0.0; pattern.nnz()],
             pattern,
             colours: groups(&colour, count),
-            varying: Vec::new(),
+            renewal: Vec::new(),
             columns,
         };
         let mut first: Option<Vec<f64>> = None;
-        let mut differs = vec![false; m];
+        let mut varies = vec![false; jac.values.len()];
         for p in probes {
-            jac.evaluate_groups(lp, 0.0, p, yd, dd, false);
+            jac.evaluate(lp, 0.0, p, yd, dd);
             match &first {
                 None => first = Some(jac.values.clone()),
                 Some(f) => {
-                    for (j, col) in jac.columns.iter().enumerate() {
-                        differs[j] |= col.iter().any(|&(_, k)| {
-                            let (a, b) = (f[k], jac.values[k]);
-                            (a - b).abs() > 1e-12 * a.abs().max(b.abs())
-                        });
+                    for ((v, &a), &b) in varies.iter_mut().zip(f).zip(&jac.values) {
+                        *v |= (a - b).abs() > 1e-12 * a.abs().max(b.abs());
                     }
                 }
             }
         }
-        let (colour, count) = jac.pattern.colour_some_columns(&differs);
-        jac.varying = groups(&colour, count);
+        let (colour, count) = jac.pattern.colour_entries(&varies);
+        for cols in groups(&colour, count) {
+            let mut targets = Vec::new();
+            for &j in &cols {
+                for &(i, p) in &jac.columns[j] {
+                    if varies[p] {
+                        // The other columns of the colour have constant entries in row i.
+                        let known: f64 = jac
+                            .pattern
+                            .row(i)
+                            .iter()
+                            .filter(|&&k| k != j && colour[k] == colour[j])
+                            .map(|&k| jac.values[jac.pattern.position(i, k).expect("in row")])
+                            .sum();
+                        targets.push((i, p, known));
+                    }
+                }
+            }
+            jac.renewal.push(RenewalColour {
+                columns: cols,
+                entries: targets,
+            });
+        }
         jac
     }
 
-    /// Evaluates the Jacobian's columns (all, or the varying ones only) at (t, y); returns the
-    /// number of dual right-hand sides.
-    fn evaluate_groups(
+    /// Evaluates the whole Jacobian at (t, y); returns the number of dual right-hand sides.
+    fn evaluate(
         &mut self,
         lp: &Loop,
         t: f64,
         y: &[f64],
         yd: &mut [Dual64],
         dd: &mut [Dual64],
-        varying_only: bool,
     ) -> u64 {
         let inputs = lp.inputs.borrow();
         for (d, &v) in yd.iter_mut().zip(y) {
             *d = Dual64::from(v);
         }
-        let groups = if varying_only {
-            &self.varying
-        } else {
-            &self.colours
-        };
-        for cols in groups {
+        for cols in &self.colours {
             for &j in cols {
                 yd[j].eps = 1.0;
             }
@@ -148,7 +168,28 @@ impl ColouredJacobian {
                 }
             }
         }
-        groups.len() as u64
+        self.colours.len() as u64
+    }
+
+    /// Evaluates the varying entries at (t, y); returns the number of dual right-hand sides.
+    fn renew(&mut self, lp: &Loop, t: f64, y: &[f64], yd: &mut [Dual64], dd: &mut [Dual64]) -> u64 {
+        let inputs = lp.inputs.borrow();
+        for (d, &v) in yd.iter_mut().zip(y) {
+            *d = Dual64::from(v);
+        }
+        for colour in &self.renewal {
+            for &j in &colour.columns {
+                yd[j].eps = 1.0;
+            }
+            lp.system.rhs(t, yd, &inputs, dd);
+            for &j in &colour.columns {
+                yd[j].eps = 0.0;
+            }
+            for &(i, p, known) in &colour.entries {
+                self.values[p] = dd[i].eps - known;
+            }
+        }
+        self.renewal.len() as u64
     }
 }
 
@@ -213,9 +254,11 @@ impl<'a> Ros2<'a> {
         if renew {
             // The first evaluation takes every column, the renewals the varying ones.
             let first = self.h_factored.is_nan();
-            let evaluations =
-                self.jacobian
-                    .evaluate_groups(lp, t, y, &mut self.yd, &mut self.dd, !first);
+            let evaluations = if first {
+                self.jacobian.evaluate(lp, t, y, &mut self.yd, &mut self.dd)
+            } else {
+                self.jacobian.renew(lp, t, y, &mut self.yd, &mut self.dd)
+            };
             self.dual_evaluations
                 .set(self.dual_evaluations.get() + evaluations);
             self.next_jacobian_s = t + self.interval_s;
@@ -321,9 +364,9 @@ mod tests {
         let j = &ros2.jacobian;
         assert!(j.colours.len() < m / 2, "{} colours", j.colours.len());
         assert!(
-            j.varying.len() < j.colours.len(),
+            j.renewal.len() < j.colours.len(),
             "{} of {}",
-            j.varying.len(),
+            j.renewal.len(),
             j.colours.len()
         );
         // Another state: the nodes and wheelsets off their rolling speeds, springs wound up.
@@ -333,11 +376,11 @@ mod tests {
             .enumerate()
             .map(|(i, (v, n))| v + 0.1 * n * ((i as f64) * 1.3).sin())
             .collect();
-        // The constant columns from the probe states, the varying ones at y.
+        // The constant entries from the initial state, the varying ones renewed at y.
         ros2.jacobian
-            .evaluate_groups(&lp, 0.0, &y0, &mut ros2.yd, &mut ros2.dd, false);
+            .evaluate(&lp, 0.0, &y0, &mut ros2.yd, &mut ros2.dd);
         ros2.jacobian
-            .evaluate_groups(&lp, 0.0, &y, &mut ros2.yd, &mut ros2.dd, true);
+            .renew(&lp, 0.0, &y, &mut ros2.yd, &mut ros2.dd);
         let all: Vec<usize> = (0..m).collect();
         let dense = crate::analysis::modes::jacobian(&system, &y, &inputs.borrow(), &all);
         let p = &ros2.jacobian.pattern;
