@@ -78,7 +78,8 @@ impl Coupler {
             return damping;
         }
         let sign = if stroke.re() >= 0.0 { 1.0 } else { -1.0 };
-        let lambda = ((rate * (sign / self.switch_speed_mps)).tanh() + 1.0) * 0.5;
+        // ½ (1 + tanh z) = 1 / (1 + e^(-2z)), the cheaper form.
+        let lambda = (rate * (2.0 * sign / self.switch_speed_mps)).logistic();
         let (gear, locked) = if a.re() <= self.travel_m {
             (a, S::zero())
         } else {

@@ -34,6 +34,9 @@ pub trait Real:
     fn ln(self) -> Self;
     fn atan(self) -> Self;
     fn tanh(self) -> Self;
+    /// The logistic function 1 / (1 + e^(-x)) = (1 + tanh(x/2)) / 2, with one exponential
+    /// where tanh takes an expm1 and more.
+    fn logistic(self) -> Self;
     fn abs(self) -> Self;
     fn sin(self) -> Self;
     fn cos(self) -> Self;
@@ -67,6 +70,11 @@ impl Real for f64 {
     #[inline]
     fn tanh(self) -> Self {
         f64::tanh(self)
+    }
+    #[inline]
+    fn logistic(self) -> Self {
+        // e^(-x) overflows to +inf for x < -709, giving 0 as it should.
+        1.0 / (1.0 + (-self).exp())
     }
     #[inline]
     fn abs(self) -> Self {
@@ -112,6 +120,11 @@ impl Real for Dual64 {
         // num-dual forms tanh from exponentials, which overflow to NaN for |x| > 354.
         let t = self.re.tanh();
         Dual64::new(t, self.eps * (1.0 - t * t))
+    }
+    #[inline]
+    fn logistic(self) -> Self {
+        let l = Real::logistic(self.re);
+        Dual64::new(l, self.eps * (l * (1.0 - l)))
     }
     #[inline]
     fn abs(self) -> Self {
@@ -165,7 +178,19 @@ mod tests {
     use super::*;
 
     fn f<S: Real>(x: S) -> S {
-        (x * x).tanh() + x.exp() * 2.0 - (x + 1.0).ln() + x.atan() / x.sqrt()
+        (x * x).tanh() + x.exp() * 2.0 - (x + 1.0).ln() + x.atan() / x.sqrt() + (x * 3.0).logistic()
+    }
+
+    #[test]
+    fn logistic_is_the_shifted_tanh_and_finite_far_out() {
+        for x in [-30.0, -2.5, -0.1, 0.0, 1e-9, 0.7, 4.0, 30.0] {
+            let tanh_form = 0.5 * (1.0 + (0.5 * x).tanh());
+            assert!((Real::logistic(x) - tanh_form).abs() < 2e-16, "{x}");
+        }
+        let l = Real::logistic(Dual64::new(-1e6, 1.0));
+        assert_eq!((l.re, l.eps), (0.0, 0.0));
+        let l = Real::logistic(Dual64::new(1e6, 1.0));
+        assert_eq!((l.re, l.eps), (1.0, 0.0));
     }
 
     #[test]
