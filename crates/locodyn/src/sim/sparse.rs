@@ -168,10 +168,41 @@ pub struct SparseLu {
     /// entries by column, then (after b /= U's diagonal) those of U with its rows divided by
     /// their pivots, by column from the last. One loop each, without a branch per row: the
     /// rows of a drive network are short and of every length.
-    lower: Vec<(usize, usize, usize)>,
-    upper: Vec<(usize, usize, usize)>,
-    lower_values: Vec<f64>,
-    upper_values: Vec<f64>,
+    lower: Updates,
+    upper: Updates,
+}
+
+/// One update of the solve, b[i] −= v b[j]: 16 bytes, read in one stream.
+#[derive(Clone, Copy, Debug)]
+struct Update {
+    i: u32,
+    j: u32,
+    v: f64,
+}
+
+/// A list of updates with the positions in the factor their values come from.
+#[derive(Clone, Debug)]
+struct Updates {
+    ops: Vec<Update>,
+    position: Vec<usize>,
+}
+
+impl Updates {
+    /// From (row, column, position) in the matrix's numbering, in the order of the solve.
+    fn new(list: Vec<(usize, usize, usize)>) -> Updates {
+        let index = |k: usize| u32::try_from(k).expect("fewer than 2^32 states");
+        Updates {
+            ops: list
+                .iter()
+                .map(|&(i, j, _)| Update {
+                    i: index(i),
+                    j: index(j),
+                    v: 0.0,
+                })
+                .collect(),
+            position: list.iter().map(|&(_, _, p)| p).collect(),
+        }
+    }
 }
 
 impl SparseLu {
@@ -255,7 +286,10 @@ impl SparseLu {
                 .map(|(k, c, p)| (perm[k], perm[c], p))
                 .collect()
         };
-        let (lower, upper) = (to_matrix(lower), to_matrix(upper));
+        let (lower, upper) = (
+            Updates::new(to_matrix(lower)),
+            Updates::new(to_matrix(upper)),
+        );
         SparseLu {
             n,
             row_start,
@@ -265,8 +299,6 @@ impl SparseLu {
             scatter,
             inverse_pivot: vec![0.0; n],
             work: vec![0.0; n],
-            lower_values: vec![0.0; lower.len()],
-            upper_values: vec![0.0; upper.len()],
             lower,
             upper,
             perm,
@@ -316,16 +348,16 @@ impl SparseLu {
             }
             self.inverse_pivot[k] = 1.0 / pivot;
         }
-        for (v, &(_, _, p)) in self.lower_values.iter_mut().zip(&self.lower) {
-            *v = self.values[p];
+        for (op, &p) in self.lower.ops.iter_mut().zip(&self.lower.position) {
+            op.v = self.values[p];
         }
         // U's rows divided by their pivots: the row of matrix row i is the one eliminated at
         // the position of i in perm, whose pivot is inverse_pivot there.
         for (k, &i) in self.perm.iter().enumerate() {
             self.work[i] = self.inverse_pivot[k];
         }
-        for (v, &(i, _, p)) in self.upper_values.iter_mut().zip(&self.upper) {
-            *v = self.values[p] * self.work[i];
+        for (op, &p) in self.upper.ops.iter_mut().zip(&self.upper.position) {
+            op.v = self.values[p] * self.work[op.i as usize];
         }
         self.work.fill(0.0);
         Ok(())
@@ -333,14 +365,14 @@ impl SparseLu {
 
     /// Solves A x = b in place (b in the matrix's own numbering) with the last factorisation.
     pub fn solve(&self, b: &mut [f64]) {
-        for (&(i, j, _), &v) in self.lower.iter().zip(&self.lower_values) {
-            b[i] -= v * b[j];
+        for op in &self.lower.ops {
+            b[op.i as usize] -= op.v * b[op.j as usize];
         }
         for (k, &i) in self.perm.iter().enumerate() {
             b[i] *= self.inverse_pivot[k];
         }
-        for (&(i, j, _), &v) in self.upper.iter().zip(&self.upper_values) {
-            b[i] -= v * b[j];
+        for op in &self.upper.ops {
+            b[op.i as usize] -= op.v * b[op.j as usize];
         }
     }
 }
