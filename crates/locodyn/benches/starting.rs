@@ -5,9 +5,10 @@
 //! vertical wheel-track models is timed on its own: its 330 Hz contact mode sets the step.
 //!
 //! The 60 s case runs with the adaptive TR-BDF2 of the shipped scenario (rtol 1e-6) and with
-//! the fixed-step ROS2 at one and two steps per controller sample (`solver.method = "ros2"`,
-//! `solver.step` 1 ms and 0.5 ms; docs/kernel.md gives their accuracy against a converged run);
-//! the growth with wagons and drives is timed with ROS2 at 0.5 ms.
+//! the fixed-step Rosenbrock methods at one step per controller sample (1 ms): `ros2` and
+//! `ros2_low_damping` (docs/kernel.md gives their accuracy against a converged run: the latter
+//! is as accurate as TR-BDF2 at 1e-6, the former damps the drives). The growth with wagons and
+//! drives is timed with ros2_low_damping at 1 ms.
 //!
 //! Run: `cargo bench -p locodyn --bench starting`. Report real-time factors (simulated over
 //! wall time), not absolute times: the machines are shared.
@@ -108,15 +109,18 @@ fn time_loop(c: &mut Criterion, group: &str, cases: Vec<(String, Scenario)>) {
 
 fn starting(c: &mut Criterion) {
     // The case of the issue: all six drives, 15 wagons, 60 s.
-    let ros2_1ms = ["solver.method=\"ros2\""];
-    let ros2_05ms = ["solver.method=\"ros2\"", "solver.step=0.5 ms"];
+    let ros2 = ["solver.method=\"ros2\""];
+    let low_damping = ["solver.method=\"ros2_low_damping\""];
     time_loop(
         c,
         "starting_60s",
         vec![
             ("tr_bdf2".into(), variant(6, 15, false, 60.0, &[])),
-            ("ros2_1ms".into(), variant(6, 15, false, 60.0, &ros2_1ms)),
-            ("ros2_0.5ms".into(), variant(6, 15, false, 60.0, &ros2_05ms)),
+            ("ros2_1ms".into(), variant(6, 15, false, 60.0, &ros2)),
+            (
+                "ros2_low_damping_1ms".into(),
+                variant(6, 15, false, 60.0, &low_damping),
+            ),
         ],
     );
     // Growth with the wagons (six drives) and with the drives (15 wagons), 20 s each.
@@ -124,16 +128,16 @@ fn starting(c: &mut Criterion) {
     for w in [0, 5, 15, 30] {
         cases.push((
             format!("6_drives_{w}_wagons"),
-            variant(6, w, false, 20.0, &ros2_05ms),
+            variant(6, w, false, 20.0, &low_damping),
         ));
     }
     for d in [1, 2, 4] {
         cases.push((
             format!("{d}_drives_15_wagons"),
-            variant(d, 15, false, 20.0, &ros2_05ms),
+            variant(d, 15, false, 20.0, &low_damping),
         ));
     }
-    time_loop(c, "starting_20s_ros2_0.5ms", cases);
+    time_loop(c, "starting_20s_ros2_low_damping_1ms", cases);
     // With the irregularity and the vertical models, 2 s, adaptive (their 330 Hz contact
     // mode would be damped by ROS2 at these steps: the design check fixed_step_damping).
     time_loop(

@@ -110,7 +110,8 @@ fn summary_json_carries_every_check_and_metric() {
             "contact_pressure",
             "coupling_unbalance",
             "fixed_step_stability",
-            "fixed_step_damping"
+            "fixed_step_damping",
+            "energy_balance"
         ]
     );
     for key in [
@@ -200,4 +201,34 @@ fn the_damping_check_knows_what_ros2_damps() {
     assert_eq!(c.status, Status::Passed, "{:?}", c.messages);
     let c = check(&load(&sd1, &["stop.time=0.05 s"]));
     assert_eq!(c.status, Status::Skipped);
+    // The low-damping γ adds almost nothing to the 54 Hz mode at 1 ms (−1e-4).
+    let c = check(&load(
+        &sd1,
+        &["solver.method=\"ros2_low_damping\"", "stop.time=0.05 s"],
+    ));
+    assert_eq!(c.status, Status::Passed, "{:?}", c.messages);
+}
+
+/// The energy ledger after the run: seed 000's start with ros2_low_damping at 1 ms loses 1.7 %
+/// of the energy (its stages overshoot the stiff low-speed contacts, docs/kernel.md) and the
+/// check says so with what to try; the adaptive run closes within 1e-4 and passes.
+#[test]
+fn the_energy_balance_check_flags_a_ledger_that_does_not_close() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/mueller_straight.toml"
+    ))
+    .unwrap();
+    let check = |sc: &locodyn::scenario::Scenario| {
+        let r = sim::run(sc, &mut |_| {}).unwrap();
+        design_checks(sc, &r, &metrics(sc, &r))
+            .into_iter()
+            .find(|c| c.name == "energy_balance")
+            .unwrap()
+    };
+    let c = check(&load(&text, &["solver.method=\"ros2_low_damping\""]));
+    assert_eq!(c.status, Status::Warning, "{:?}", c.messages);
+    assert!(c.messages[0].contains("try ros2,"), "{:?}", c.messages);
+    let c = check(&load(&text, &[]));
+    assert_eq!(c.status, Status::Passed, "{:?}", c.messages);
 }

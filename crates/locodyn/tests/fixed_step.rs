@@ -1,7 +1,8 @@
 //! The fixed-step RK4 driver: SD1 at one step per controller sample agrees with the adaptive
 //! TR-BDF2 run; a two-mass oscillation keeps fourth-order accuracy; a distance stop is located
 //! on the step's interpolant; a step outside the stability region stops with the state named
-//! and the record kept.
+//! and the record kept. The fixed-step Rosenbrock methods ros2 and ros2_low_damping: second
+//! order, L-stable where RK4 chatters, and a Jacobian whose varying entries are found in the run.
 
 use locodyn::scenario::{self, Override, Scenario};
 use locodyn::sim::{self, RunResult, StopReason};
@@ -159,36 +160,81 @@ fn a_step_outside_the_stability_region_stops_and_keeps_the_record() {
 /// stays within the step's error.
 #[test]
 fn two_masses_keep_second_order_accuracy_with_ros2() {
-    let text = TWO_MASSES.replace("method = \"rk4\"", "method = \"ros2\"");
-    let (e1, d1) = two_mass_errors(&text, "4 ms");
-    let (e2, _) = two_mass_errors(&text, "2 ms");
-    assert!(e1 / e2 > 3.6 && e1 / e2 < 4.4, "{e1} {e2}");
-    assert!(d1 < 2.0 * e1.max(1e-3 * two_mass_stroke().0), "{d1} {e1}");
+    for method in ["ros2", "ros2_low_damping"] {
+        let text = TWO_MASSES.replace("method = \"rk4\"", &format!("method = \"{method}\""));
+        let (e1, d1) = two_mass_errors(&text, "4 ms");
+        let (e2, _) = two_mass_errors(&text, "2 ms");
+        assert!(e1 / e2 > 3.6 && e1 / e2 < 4.4, "{method}: {e1} {e2}");
+        assert!(
+            d1 < 2.0 * e1.max(1e-3 * two_mass_stroke().0),
+            "{method}: {d1} {e1}"
+        );
+    }
 }
 
 /// The default mechatronic start at 1 ms, where RK4 chatters (|λ h| = 155 at walking pace):
-/// ROS2 is L-stable there, keeps the ledger and follows the adaptive TR-BDF2 run.
+/// both ROS2 variants are L-stable there, keep the ledger and follow the adaptive TR-BDF2 run.
 #[test]
 fn ros2_is_stable_where_rk4_is_not() {
     let set = ["stop.time=5 s", "output.interval=10 ms"];
     let a = sim::run(&load(locodyn::DEFAULT_SCENARIO, &set), &mut |_| {}).unwrap();
-    let mut with = set.to_vec();
-    with.push("solver.method=\"ros2\"");
-    let b = sim::run(&load(locodyn::DEFAULT_SCENARIO, &with), &mut |_| {}).unwrap();
+    for method in [
+        "solver.method=\"ros2\"",
+        "solver.method=\"ros2_low_damping\"",
+    ] {
+        let mut with = set.to_vec();
+        with.push(method);
+        ros2_follows(&a, &load(locodyn::DEFAULT_SCENARIO, &with));
+    }
+}
+
+/// A ROS2 run of `sc` against the adaptive run `a`: 5000 steps, the ledger closed, the final
+/// speed within 0.1 % and the mean tractive force over 1-5 s within 0.2 %.
+fn ros2_follows(a: &RunResult, sc: &Scenario) {
+    let b = sim::run(sc, &mut |_| {}).unwrap();
+    let method = sc.solver.method.name();
     assert_eq!(b.stop, StopReason::Time);
     assert_eq!(b.stats.steps, 5000);
     assert!(
         b.ledger.balance_rel_error < 1e-4,
-        "{}",
+        "{method}: {}",
         b.ledger.balance_rel_error
     );
     let v = |r: &RunResult| *r.series.column("v_mps").unwrap().last().unwrap();
-    assert!((v(&b) / v(&a) - 1.0).abs() < 1e-3, "{} {}", v(&b), v(&a));
+    assert!(
+        (v(&b) / v(a) - 1.0).abs() < 1e-3,
+        "{method}: {} {}",
+        v(&b),
+        v(a)
+    );
     let (fa, fb) = (
-        mean(&a, "tractive_force_total_n", 1.0, 5.0),
+        mean(a, "tractive_force_total_n", 1.0, 5.0),
         mean(&b, "tractive_force_total_n", 1.0, 5.0),
     );
-    assert!((fb / fa - 1.0).abs() < 2e-3, "{fb} {fa}");
+    assert!((fb / fa - 1.0).abs() < 2e-3, "{method}: {fb} {fa}");
+}
+
+/// The EU11's V/f-controlled motors: Jacobian entries constant at the probe states (at zero
+/// torque command) vary once the drive pulls, and the periodic whole evaluation marks them
+/// varying. With them renewed only at the probes' constants the run blew up at 85 s.
+#[test]
+fn ros2_renews_the_entries_that_only_the_run_makes_vary() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/eu11_straight.toml"
+    ))
+    .unwrap();
+    let r = sim::run(
+        &load(&text, &["solver.method=\"ros2_low_damping\""]),
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(r.stop, StopReason::Time);
+    assert!(
+        r.ledger.balance_rel_error < 1e-4,
+        "{}",
+        r.ledger.balance_rel_error
+    );
 }
 
 #[test]

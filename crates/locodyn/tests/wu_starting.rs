@@ -90,36 +90,15 @@ fn on_the_class_5_track_a_stiff_coupling_starts_faster() {
     assert!(stiff > soft + 0.01, "{soft} {stiff}");
 }
 
-/// The benchmark's method (`benches/starting.rs`): ROS2 at one step per controller sample on
-/// the smooth track follows the adaptive TR-BDF2 run of the same start: a_v within 0.3 %, the
-/// mean tractive force after the ramp within 0.5 %, the controllers' cycle frequency within
-/// 10 % (over 60 s, docs/kernel.md: ROS2 2.32 Hz, TR-BDF2 at rtol 1e-6 2.36 Hz, converged
-/// 2.41 Hz), the ledger closed.
+/// The benchmark's method (`benches/starting.rs`): ROS2 with the low-damping γ at one step
+/// per controller sample on the smooth track follows the adaptive TR-BDF2 run of the same
+/// start, with the soft and the stiff hollow-shaft coupling: a_v within 0.3 %, the mean
+/// tractive force after the ramp within 0.5 %, the controllers' cycle frequency within 10 %
+/// (a count of slip episodes; over 60 s docs/kernel.md: 2.43 Hz against 2.41 Hz converged),
+/// the ledger closed. ROS2 with its usual γ = 1 + 1/√2 damps the stiff drive's modes so much
+/// that it loses more than 2 % of the force at K_beta = 30 MN m/rad (docs/kernel.md).
 #[test]
-fn ros2_at_one_step_per_sample_follows_the_adaptive_start() {
-    let sc_a = load(true, &[]);
-    let sc_b = load(true, &["solver.method=\"ros2\""]);
-    let (a, b) = (run(&sc_a), run(&sc_b));
-    let (ma, mb) = (
-        locodyn::analysis::metrics::metrics(&sc_a, &a),
-        locodyn::analysis::metrics::metrics(&sc_b, &b),
-    );
-    let (aa, ab) = (
-        ma.average_starting_acceleration_mps2,
-        mb.average_starting_acceleration_mps2,
-    );
-    assert!((ab / aa - 1.0).abs() < 3e-3, "{ab} {aa}");
-    let late_mean = |r: &RunResult| {
-        let t = r.series.column("t_s").unwrap();
-        let f = r.series.column("tractive_force_total_n").unwrap();
-        let late: Vec<f64> = (0..t.len())
-            .filter(|&i| t[i] > 14.0)
-            .map(|i| f[i])
-            .collect();
-        late.iter().sum::<f64>() / late.len() as f64
-    };
-    let (fa, fb) = (late_mean(&a), late_mean(&b));
-    assert!((fb / fa - 1.0).abs() < 5e-3, "{fb} {fa}");
+fn ros2_low_damping_at_one_step_per_sample_follows_the_adaptive_start() {
     let cycles = |m: &locodyn::analysis::metrics::Metrics| {
         m.controller_cycle_frequency_hz
             .iter()
@@ -127,6 +106,28 @@ fn ros2_at_one_step_per_sample_follows_the_adaptive_start() {
             .and_then(|(_, f)| *f)
             .expect("wsc1 cycles")
     };
-    let (ca, cb) = (cycles(&ma), cycles(&mb));
-    assert!((cb / ca - 1.0).abs() < 0.1, "{cb} {ca}");
+    for k_beta in ["5 MN*m/rad", "30 MN*m/rad"] {
+        let k = format!("parameters.k_beta={k_beta}");
+        let sc_a = load(true, &[&k]);
+        let sc_b = load(true, &[&k, "solver.method=\"ros2_low_damping\""]);
+        let (a, b) = (run(&sc_a), run(&sc_b));
+        let (ma, mb) = (
+            locodyn::analysis::metrics::metrics(&sc_a, &a),
+            locodyn::analysis::metrics::metrics(&sc_b, &b),
+        );
+        let (aa, ab) = (
+            ma.average_starting_acceleration_mps2,
+            mb.average_starting_acceleration_mps2,
+        );
+        assert!((ab / aa - 1.0).abs() < 3e-3, "{k_beta}: {ab} {aa}");
+        let (fa, fb) = (late_mean_force(&a), late_mean_force(&b));
+        assert!((fb / fa - 1.0).abs() < 5e-3, "{k_beta}: {fb} {fa}");
+        let (ca, cb) = (cycles(&ma), cycles(&mb));
+        assert!((cb / ca - 1.0).abs() < 0.1, "{k_beta}: {cb} {ca}");
+        if k_beta.starts_with("30") {
+            let sc_c = load(true, &[&k, "solver.method=\"ros2\""]);
+            let fc = late_mean_force(&run(&sc_c));
+            assert!(fc / fa - 1.0 < -0.02, "ros2: {fc} {fa}");
+        }
+    }
 }

@@ -124,7 +124,47 @@ pub fn design_checks(sc: &Scenario, r: &RunResult, metrics: &Metrics) -> Vec<Che
         unbalance(c, &system),
         fixed_step_stability(sc, &all),
         fixed_step_damping(sc, &all),
+        energy_balance(sc, r),
     ]
+}
+
+/// The largest relative error of the energy ledger a run may close with before the check
+/// warns (the mechatronic runs' criterion).
+const ENERGY_BALANCE: f64 = 1e-4;
+
+/// The run's energy ledger: its relative error against [`ENERGY_BALANCE`]. A fixed-step
+/// method that damps a mode numerically, or whose steps overshoot a stiff component, loses
+/// energy the models do not: the ledger is where that shows.
+fn energy_balance(sc: &Scenario, r: &RunResult) -> Check {
+    const NAME: &str = "energy_balance";
+    let e = r.ledger.balance_rel_error;
+    let advice = match sc.solver.method {
+        crate::scenario::SolverMethod::Ros2 => {
+            "; ros2 damps the modes fixed_step_damping names: try ros2_low_damping, a smaller solver.step or an adaptive method"
+        }
+        crate::scenario::SolverMethod::Ros2LowDamping => {
+            "; ros2_low_damping's stages overshoot stiff low-speed contacts: try ros2, a smaller solver.step or an adaptive method"
+        }
+        crate::scenario::SolverMethod::Rk4 => {
+            "; see fixed_step_stability, a smaller solver.step or an adaptive method"
+        }
+        _ => "; a tighter solver.rtol shows whether the integration is the cause",
+    };
+    // Also a NaN error (a failed run) warns: no comparison with it holds.
+    let findings = if e <= ENERGY_BALANCE {
+        Vec::new()
+    } else {
+        vec![format!(
+            "the energy ledger closes with a relative error of {e:.1e}, above {ENERGY_BALANCE:e}{advice}"
+        )]
+    };
+    verdict(
+        NAME,
+        findings,
+        format!(
+            "the energy ledger closes with a relative error of {e:.1e}, within {ENERGY_BALANCE:e}"
+        ),
+    )
 }
 
 /// The largest damping ratio the fixed-step Rosenbrock method may add to a mode before the
@@ -134,10 +174,10 @@ const ROS2_ADDED_DAMPING: f64 = 0.01;
 /// The damping ratio that ROS2 (W = J) adds, at step h, to a mode of undamped angular
 /// frequency ω and damping ratio ζ: the log decrement per step of the exact solution,
 /// Re(λ) h, less that of the method, ln |R(λ h)|, over ω h. R(z) = 1 + 3/2 k1 + 1/2 k2 with
-/// k1 = z / (1 − γ z), k2 = (z (1 + k1) − 2 k1) / (1 − γ z), γ = 1 + 1/√2.
-pub fn ros2_added_damping(omega: f64, zeta: f64, h: f64) -> f64 {
+/// k1 = z / (1 − γ z), k2 = (z (1 + k1) − 2 k1) / (1 − γ z), γ of the method
+/// ([`crate::scenario::SolverMethod::rosenbrock_gamma`]).
+pub fn ros2_added_damping(omega: f64, zeta: f64, h: f64, gamma: f64) -> f64 {
     use nalgebra::Complex;
-    let gamma = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
     let z = Complex::new(-zeta * omega, omega * (1.0 - zeta * zeta).max(0.0).sqrt()) * h;
     let one = Complex::new(1.0, 0.0);
     let k1 = z / (one - z * gamma);
@@ -151,12 +191,13 @@ pub fn ros2_added_damping(omega: f64, zeta: f64, h: f64) -> f64 {
 /// state to which ROS2 adds a damping ratio above 0.01, and the step that would keep it below.
 fn fixed_step_damping(sc: &Scenario, all: &Result<modes::Modes, String>) -> Check {
     const NAME: &str = "fixed_step_damping";
-    if sc.solver.method != crate::scenario::SolverMethod::Ros2 {
+    let Some(gamma) = sc.solver.method.rosenbrock_gamma() else {
         return skipped(
             NAME,
-            "only the fixed-step Rosenbrock method (ros2) damps modes".into(),
+            "only the fixed-step Rosenbrock methods (ros2, ros2_low_damping) damp modes".into(),
         );
-    }
+    };
+    let method = sc.solver.method.name();
     let m = match all {
         Ok(m) => m,
         Err(e) => return skipped(NAME, e.clone()),
@@ -182,20 +223,20 @@ fn fixed_step_damping(sc: &Scenario, all: &Result<modes::Modes, String>) -> Chec
     let mut findings = Vec::new();
     for (frequency_hz, zeta, dominant) in merged {
         let omega = tau * frequency_hz;
-        let added = ros2_added_damping(omega, zeta, h);
+        let added = ros2_added_damping(omega, zeta, h, gamma);
         if added > ROS2_ADDED_DAMPING {
             // The added damping grows with the step: bisection for the step at the limit.
             let (mut lo, mut hi) = (0.0, h);
             for _ in 0..50 {
                 let mid = 0.5 * (lo + hi);
-                if ros2_added_damping(omega, zeta, mid) > ROS2_ADDED_DAMPING {
+                if ros2_added_damping(omega, zeta, mid, gamma) > ROS2_ADDED_DAMPING {
                     hi = mid;
                 } else {
                     lo = mid;
                 }
             }
             findings.push(format!(
-                "ros2 with solver.step = {} ms adds a damping ratio of {added:.3} to the mode at {:.2} Hz (its own {:.3}; {}): use solver.step ≤ {:.3} ms to keep it below {ROS2_ADDED_DAMPING}, or an adaptive method, where that mode matters",
+                "{method} with solver.step = {} ms adds a damping ratio of {added:.3} to the mode at {:.2} Hz (its own {:.3}; {}): use solver.step ≤ {:.3} ms to keep it below {ROS2_ADDED_DAMPING}, or an adaptive method, where that mode matters",
                 h * 1e3,
                 frequency_hz,
                 zeta,
@@ -208,7 +249,7 @@ fn fixed_step_damping(sc: &Scenario, all: &Result<modes::Modes, String>) -> Chec
         NAME,
         findings,
         format!(
-            "ros2 with solver.step = {} ms adds a damping ratio below {ROS2_ADDED_DAMPING} to every mode at the initial state",
+            "{method} with solver.step = {} ms adds a damping ratio below {ROS2_ADDED_DAMPING} to every mode at the initial state",
             h * 1e3
         ),
     )
@@ -225,7 +266,7 @@ fn fixed_step_stability(sc: &Scenario, all: &Result<modes::Modes, String>) -> Ch
     const NAME: &str = "fixed_step_stability";
     match sc.solver.method {
         crate::scenario::SolverMethod::Rk4 => {}
-        crate::scenario::SolverMethod::Ros2 => {
+        crate::scenario::SolverMethod::Ros2 | crate::scenario::SolverMethod::Ros2LowDamping => {
             return skipped(
                 NAME,
                 "ros2 is L-stable at any step (fixed_step_damping says what it damps)".into(),
@@ -470,6 +511,7 @@ fn unbalance(c: &ChecksSettings, system: &System) -> Check {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::SolverMethod;
 
     fn metrics_with(cycle_hz: f64) -> Metrics {
         Metrics {
@@ -525,8 +567,25 @@ mod tests {
     /// with W = J), its amplitude after N steps against exp(−(ζ + ζ_added) ω N h).
     #[test]
     fn the_added_damping_is_what_ros2_steps_do_to_an_oscillator() {
-        let gamma = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
-        for (f_hz, zeta, h) in [(66.0, 0.02, 1e-3), (291.0, 0.013, 1e-3), (24.0, 0.05, 1e-3)] {
+        let cases = [(66.0, 0.02, 1e-3), (291.0, 0.013, 1e-3), (24.0, 0.05, 1e-3)];
+        for method in [SolverMethod::Ros2, SolverMethod::Ros2LowDamping] {
+            let gamma = method.rosenbrock_gamma().expect("Rosenbrock");
+            for (f_hz, zeta, h) in cases {
+                oscillator_damping(gamma, f_hz, zeta, h);
+            }
+        }
+        // What the two do to seed 002's 291 Hz gear mesh at 1 ms (docs/kernel.md).
+        let omega = 2.0 * std::f64::consts::PI * 291.0;
+        let heavy = ros2_added_damping(omega, 0.013, 1e-3, 1.0 + std::f64::consts::FRAC_1_SQRT_2);
+        let light = ros2_added_damping(omega, 0.013, 1e-3, 1.0 - std::f64::consts::FRAC_1_SQRT_2);
+        assert!(
+            (0.4..0.5).contains(&heavy) && (0.01..0.02).contains(&light),
+            "{heavy} {light}"
+        );
+    }
+
+    fn oscillator_damping(gamma: f64, f_hz: f64, zeta: f64, h: f64) {
+        {
             let omega = 2.0 * std::f64::consts::PI * f_hz;
             let j = [[0.0, 1.0], [-omega * omega, -2.0 * zeta * omega]];
             // M = I − γ h J and its inverse.
@@ -549,11 +608,10 @@ mod tests {
             };
             // The mode's energy norm, ω² x² + v², decays as exp(−2 (ζ + ζ_added) ω t).
             let energy = |y: [f64; 2]| omega * omega * y[0] * y[0] + y[1] * y[1];
-            let predicted = ros2_added_damping(omega, zeta, h);
+            let predicted = ros2_added_damping(omega, zeta, h, gamma);
             // About five decay times.
             let steps = (5.0 / ((zeta + predicted) * omega * h)) as usize;
             let mut y = [1.0, 0.0];
-            let e0 = energy(y);
             for _ in 0..steps {
                 let k1 = solve(f(y));
                 let fy = f([y[0] + h * k1[0], y[1] + h * k1[1]]);
@@ -564,11 +622,18 @@ mod tests {
                 ];
             }
             let t = steps as f64 * h;
-            // Averaged over the whole number of periods the energy norm ripples by little.
-            let measured = -(energy(y) / e0).ln() / (2.0 * omega * t) - zeta;
+            // Against the exact solution at t, whose energy norm ripples with the phase as the
+            // method's does: x = e^(−ζωt) (cos ω_d t + ζω/ω_d sin ω_d t), v = −ω²/ω_d e^(−ζωt) sin ω_d t.
+            let wd = omega * (1.0 - zeta * zeta).sqrt();
+            let decay = (-zeta * omega * t).exp();
+            let exact = [
+                decay * ((wd * t).cos() + zeta * omega / wd * (wd * t).sin()),
+                -omega * omega / wd * decay * (wd * t).sin(),
+            ];
+            let measured = -(energy(y) / energy(exact)).ln() / (2.0 * omega * t);
             assert!(
-                (measured - predicted).abs() < 0.02 * predicted + 1e-4,
-                "{f_hz} Hz: measured {measured}, predicted {predicted}"
+                (measured - predicted).abs() < 0.02 * predicted.abs() + 1e-4,
+                "γ {gamma}, {f_hz} Hz: measured {measured}, predicted {predicted}"
             );
         }
     }

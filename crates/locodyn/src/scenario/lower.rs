@@ -2645,19 +2645,19 @@ fn lower_solver(l: &mut Lower, raw: &RawSolver) -> Option<SolverSettings> {
         false,
     );
     if let (Some(q), Some(m)) = (&raw.step, method) {
-        if !matches!(m, SolverMethod::Rk4 | SolverMethod::Ros2) {
+        if m != SolverMethod::Rk4 && m.rosenbrock_gamma().is_none() {
             l.err(
                 q.0.span(),
-                "solver.step is the fixed step of method = \"rk4\" or \"ros2\"; the adaptive methods choose their own",
+                "solver.step is the fixed step of method = \"rk4\", \"ros2\" or \"ros2_low_damping\"; the adaptive methods choose their own",
                 None,
             );
         }
     }
     if let (Some(q), Some(m)) = (&raw.jacobian_interval, method) {
-        if m != SolverMethod::Ros2 {
+        if m.rosenbrock_gamma().is_none() {
             l.err(
                 q.0.span(),
-                "solver.jacobian_interval belongs to method = \"ros2\"",
+                "solver.jacobian_interval belongs to method = \"ros2\" or \"ros2_low_damping\"",
                 None,
             );
         }

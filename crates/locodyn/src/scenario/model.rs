@@ -210,10 +210,23 @@ pub enum SolverMethod {
     /// controller samples, a Jacobian kept for `jacobian_interval_s`, without error control:
     /// for stiff cases sampled at a fixed rate (docs/kernel.md).
     Ros2,
+    /// ROS2 with the other L-stable γ = 1 − 1/√2: the smaller error constant and far less
+    /// damping of the modes the step resolves (0.010 against 0.46 added to a 291 Hz mode at
+    /// 1 ms), but internal stages that overshoot a stiff component's equilibrium 2.4 times;
+    /// for drives with resolved high modes, not for low-speed contacts (docs/kernel.md).
+    Ros2LowDamping,
 }
 
 impl SolverMethod {
-    pub const NAMES: [&'static str; 6] = ["tr_bdf2", "esdirk34", "bdf", "tsit45", "rk4", "ros2"];
+    pub const NAMES: [&'static str; 7] = [
+        "tr_bdf2",
+        "esdirk34",
+        "bdf",
+        "tsit45",
+        "rk4",
+        "ros2",
+        "ros2_low_damping",
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -223,6 +236,7 @@ impl SolverMethod {
             SolverMethod::Tsit45 => "tsit45",
             SolverMethod::Rk4 => "rk4",
             SolverMethod::Ros2 => "ros2",
+            SolverMethod::Ros2LowDamping => "ros2_low_damping",
         }
     }
 
@@ -234,6 +248,18 @@ impl SolverMethod {
             "tsit45" => Some(SolverMethod::Tsit45),
             "rk4" => Some(SolverMethod::Rk4),
             "ros2" => Some(SolverMethod::Ros2),
+            "ros2_low_damping" => Some(SolverMethod::Ros2LowDamping),
+            _ => None,
+        }
+    }
+
+    /// γ of the Rosenbrock-W methods, one of the two roots of γ² − 2γ + ½ = 0 that make the
+    /// two-stage method of order 2 L-stable (Verwer et al. 1999, who chose 1 + 1/√2 for
+    /// positive stages); None for the others.
+    pub fn rosenbrock_gamma(self) -> Option<f64> {
+        match self {
+            SolverMethod::Ros2 => Some(1.0 + std::f64::consts::FRAC_1_SQRT_2),
+            SolverMethod::Ros2LowDamping => Some(1.0 - std::f64::consts::FRAC_1_SQRT_2),
             _ => None,
         }
     }

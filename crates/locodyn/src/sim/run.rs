@@ -757,8 +757,9 @@ where
             let mut rk4 = fixed::Rk4::new(ctx.system.len());
             return Ok(ctx.drive_fixed(setup, book, progress, &mut rk4));
         }
-        SolverMethod::Ros2 => {
-            let mut ros2 = rosenbrock::Ros2::new(ctx, setup);
+        m @ (SolverMethod::Ros2 | SolverMethod::Ros2LowDamping) => {
+            let gamma = m.rosenbrock_gamma().expect("both are Rosenbrock methods");
+            let mut ros2 = rosenbrock::Ros2::new(ctx, setup, gamma);
             return Ok(ctx.drive_fixed(setup, book, progress, &mut ros2));
         }
         SolverMethod::Bdf => Adaptive::Bdf,

@@ -29,8 +29,10 @@ use super::fixed::Stepper;
 use super::{Loop, Setup};
 use crate::sim::sparse::{Pattern, SparseLu};
 
-/// γ of ROS2: 1 + 1/√2, the L-stable choice.
-const GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
+/// Every how many renewals the whole Jacobian is evaluated and its constant entries checked
+/// (every 100 ms at the default interval of 10 ms): a sixth more dual right-hand sides on the
+/// seed-002 start.
+const CHECK_EVERY: u64 = 10;
 
 /// The Jacobian of the dynamic states: its pattern, colourings and values.
 ///
@@ -38,7 +40,7 @@ const GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
 /// same at every state. Only the entries that differ between the probe states (the contacts'
 /// slopes, the couplers', the resistances') are evaluated again at a renewal, with a colouring
 /// of their own: two columns may share a colour where a row holds a constant entry of one of
-/// them, whose known value is taken off the colour's sum. On the seed-002 start that is 4
+/// them, whose known value is taken off the colour's sum. On the seed-002 start that is 5
 /// colours against 16 for the whole Jacobian.
 struct ColouredJacobian {
     pattern: Pattern,
@@ -46,6 +48,10 @@ struct ColouredJacobian {
     colours: Vec<Vec<usize>>,
     /// The renewal: the colours of the varying entries.
     renewal: Vec<RenewalColour>,
+    /// Which entries vary (by position in `values`).
+    varies: Vec<bool>,
+    /// The values before the last whole evaluation, for its check.
+    previous: Vec<f64>,
     /// For every column, its rows with the position of the entry in `values`.
     columns: Vec<Vec<(usize, usize)>>,
     values: Vec<f64>,
@@ -97,11 +103,14 @@ impl ColouredJacobian {
                 columns[j].push((i, pattern.position(i, j).expect("in the pattern")));
             }
         }
+        let nnz = pattern.nnz();
         let mut jac = ColouredJacobian {
             values: vec![0.0; pattern.nnz()],
             pattern,
             colours: groups(&colour, count),
             renewal: Vec::new(),
+            varies: Vec::new(),
+            previous: vec![0.0; nnz],
             columns,
         };
         let mut first: Option<Vec<f64>> = None;
@@ -117,7 +126,17 @@ impl ColouredJacobian {
                 }
             }
         }
-        let (colour, count) = jac.pattern.colour_entries(&varies);
+        jac.varies = varies;
+        jac.plan_renewal();
+        jac
+    }
+
+    /// The renewal's colouring of the entries marked varying.
+    fn plan_renewal(&mut self) {
+        let jac = self;
+        jac.renewal.clear();
+        let varies = &jac.varies;
+        let (colour, count) = jac.pattern.colour_entries(varies);
         for cols in groups(&colour, count) {
             let mut targets = Vec::new();
             for &j in &cols {
@@ -140,7 +159,33 @@ impl ColouredJacobian {
                 entries: targets,
             });
         }
-        jac
+    }
+
+    /// Evaluates the whole Jacobian at (t, y), as a check of the entries taken for constant:
+    /// one that has changed (it depends on an input or a regime the probe states did not
+    /// reach, such as a motor's command) is marked varying from now on and the renewal
+    /// planned again. Returns the number of dual right-hand sides.
+    fn evaluate_and_check(
+        &mut self,
+        lp: &Loop,
+        t: f64,
+        y: &[f64],
+        yd: &mut [Dual64],
+        dd: &mut [Dual64],
+    ) -> u64 {
+        self.previous.copy_from_slice(&self.values);
+        let evaluations = self.evaluate(lp, t, y, yd, dd);
+        let mut changed = false;
+        for ((v, &a), &b) in self.varies.iter_mut().zip(&self.previous).zip(&self.values) {
+            if !*v && (a - b).abs() > 1e-12 * a.abs().max(b.abs()) {
+                *v = true;
+                changed = true;
+            }
+        }
+        if changed {
+            self.plan_renewal();
+        }
+        evaluations
     }
 
     /// Evaluates the whole Jacobian at (t, y); returns the number of dual right-hand sides.
@@ -208,6 +253,10 @@ pub(super) struct Ros2<'a> {
     next_jacobian_s: f64,
     interval_s: f64,
     factorisations: usize,
+    /// γ of the method (scenario::SolverMethod::rosenbrock_gamma).
+    gamma: f64,
+    /// Jacobian evaluations so far.
+    renewals: u64,
     dual_evaluations: &'a Cell<u64>,
     yd: Vec<Dual64>,
     dd: Vec<Dual64>,
@@ -217,7 +266,8 @@ pub(super) struct Ros2<'a> {
 }
 
 impl<'a> Ros2<'a> {
-    pub(super) fn new(lp: &Loop, setup: &Setup<'a>) -> Ros2<'a> {
+    /// The stepper with γ of the method (scenario::SolverMethod::rosenbrock_gamma).
+    pub(super) fn new(lp: &Loop, setup: &Setup<'a>, gamma: f64) -> Ros2<'a> {
         let n = lp.system.len();
         let m = lp.system.first_ledger_state();
         let mut yd = vec![Dual64::from(0.0); n];
@@ -238,6 +288,8 @@ impl<'a> Ros2<'a> {
             next_jacobian_s: f64::NEG_INFINITY,
             interval_s: setup.sc.solver.jacobian_interval_s,
             factorisations: 0,
+            gamma,
+            renewals: 0,
             dual_evaluations: setup.jvp_count,
             yd,
             dd,
@@ -252,10 +304,15 @@ impl<'a> Ros2<'a> {
     fn prepare(&mut self, lp: &Loop, t: f64, h: f64, y: &[f64]) -> Result<(), String> {
         let renew = t >= self.next_jacobian_s;
         if renew {
-            // The first evaluation takes every column, the renewals the varying ones.
+            // The first evaluation takes every column, the renewals the varying ones, and
+            // every CHECK_EVERY-th renewal all of them again with a check of the constant ones.
             let first = self.h_factored.is_nan();
+            self.renewals += 1;
             let evaluations = if first {
                 self.jacobian.evaluate(lp, t, y, &mut self.yd, &mut self.dd)
+            } else if self.renewals % CHECK_EVERY == 0 {
+                self.jacobian
+                    .evaluate_and_check(lp, t, y, &mut self.yd, &mut self.dd)
             } else {
                 self.jacobian.renew(lp, t, y, &mut self.yd, &mut self.dd)
             };
@@ -267,7 +324,7 @@ impl<'a> Ros2<'a> {
         let step_changed =
             (h / self.h_factored - 1.0).abs().partial_cmp(&0.2) != Some(std::cmp::Ordering::Less);
         if renew || step_changed {
-            let gh = GAMMA * h;
+            let gh = self.gamma * h;
             for (a, &j) in self.matrix.iter_mut().zip(&self.jacobian.values) {
                 *a = -gh * j;
             }
@@ -359,7 +416,7 @@ mod tests {
             atol: Vec::new(),
             jvp_count: &jvp_count,
         };
-        let mut ros2 = Ros2::new(&lp, &setup);
+        let mut ros2 = Ros2::new(&lp, &setup, 1.0 + std::f64::consts::FRAC_1_SQRT_2);
         let m = ros2.m;
         let j = &ros2.jacobian;
         assert!(j.colours.len() < m / 2, "{} colours", j.colours.len());
