@@ -73,26 +73,29 @@ fn solvers(c: &mut Criterion) {
     group.finish();
 }
 
-/// SD1 with fixed RK4 steps aligned to its 1 kHz controller, timed as the control issue asks:
-/// the simulation loop only (`wall_time_s` of the run: no parsing, no steady-state solve).
+/// SD1 with fixed steps aligned to its 1 kHz controller (RK4, four right-hand sides a step, and
+/// ros2_low_damping, two and two triangular solves), timed as the control issue asks: the
+/// simulation loop only (`wall_time_s` of the run: no parsing, no steady-state solve).
 fn sd1_loop(c: &mut Criterion) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../benchmarks/sd1.toml");
     let text = std::fs::read_to_string(path).expect("benchmarks/sd1.toml");
-    let o = vec![Override::parse("solver.method=\"rk4\"").unwrap()];
-    let sc = scenario::load(path, &text, o).expect("valid").0;
     let mut group = c.benchmark_group("sd1_loop");
     group.sample_size(20);
-    group.bench_function("rk4_1ms", |b| {
-        b.iter_custom(|iters| {
-            let mut total = std::time::Duration::ZERO;
-            for _ in 0..iters {
-                let r = locodyn::sim::run(&sc, &mut |_| {}).expect("runs");
-                assert_eq!(r.stop, locodyn::sim::StopReason::Time);
-                total += std::time::Duration::from_secs_f64(r.wall_time_s);
-            }
-            total
-        })
-    });
+    for method in ["rk4", "ros2_low_damping"] {
+        let o = vec![Override::parse(&format!("solver.method=\"{method}\"")).unwrap()];
+        let sc = scenario::load(path, &text, o).expect("valid").0;
+        group.bench_function(format!("{method}_1ms"), |b| {
+            b.iter_custom(|iters| {
+                let mut total = std::time::Duration::ZERO;
+                for _ in 0..iters {
+                    let r = locodyn::sim::run(&sc, &mut |_| {}).expect("runs");
+                    assert_eq!(r.stop, locodyn::sim::StopReason::Time);
+                    total += std::time::Duration::from_secs_f64(r.wall_time_s);
+                }
+                total
+            })
+        });
+    }
     group.finish();
 }
 
