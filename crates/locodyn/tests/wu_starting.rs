@@ -131,3 +131,25 @@ fn ros2_low_damping_at_one_step_per_sample_follows_the_adaptive_start() {
         }
     }
 }
+
+/// The modal analysis of the design checks ends on a start whose six identical drives give
+/// pairs of nearly equal eigenvalues: with the wagon mass 333.30003 t faer's default blocked
+/// QR (above 75 states) never left its aggressive early deflation, and the run's summary hung
+/// after the run (analysis::modes::eigenvalues takes the unblocked iteration).
+#[test]
+fn the_design_checks_end_where_the_blocked_qr_did_not() {
+    let sc = load(
+        true,
+        &["vehicles.wagon.mass=\"333.30003 t\"", "stop.time=0.01 s"],
+    );
+    let r = sim::run(&sc, &mut |_| {}).unwrap();
+    let s = locodyn::summary::summary(&sc, &r);
+    let corrugation = s["design_checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["check"] == "rail_corrugation_risk")
+        .unwrap();
+    // The drives' 15.6 Hz mode is found (a check without modes would be skipped).
+    assert_eq!(corrugation["status"], "warning", "{corrugation}");
+}

@@ -100,17 +100,58 @@ fn dominant(system: &System, keep: &[usize], v: &DVector<Complex<f64>>) -> Vec<S
         .collect()
 }
 
+/// The eigenvalues of a real square matrix by faer's Francis double-shift QR (Hessenberg
+/// reduction, then the unblocked real Schur iteration with its iteration limit); None where
+/// it does not converge.
+///
+/// Not nalgebra's Schur iteration: it has no iteration limit and did not end on the EU11 with a
+/// soft vertical track model. Not faer's default either: above 75 states it takes the blocked
+/// multishift QR, whose aggressive early deflation (faer 0.24.4) sorts its window again and
+/// again when a swap of two 2 × 2 blocks fails, and never ends; seed 002's start with the wagon
+/// mass 333.30003 t (its six identical drives give pairs of nearly equal eigenvalues) hung the
+/// run's summary there.
+pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
+    let n = a.nrows();
+    let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let mut params: EvdParams = faer::auto!(f64);
+    params.schur.blocking_threshold = usize::MAX;
+    let params = faer::Spec::new(params);
+    let mut re = faer::diag::Diag::<f64>::zeros(n);
+    let mut im = faer::diag::Diag::<f64>::zeros(n);
+    let mut buffer = MemBuffer::new(evd::evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::No,
+        faer::Par::Seq,
+        params,
+    ));
+    evd::evd_real(
+        m.as_ref(),
+        re.as_mut(),
+        im.as_mut(),
+        None,
+        None,
+        faer::Par::Seq,
+        MemStack::new(&mut buffer),
+        params,
+    )
+    .ok()?;
+    Some(
+        re.column_vector()
+            .iter()
+            .zip(im.column_vector().iter())
+            .map(|(&r, &i)| Complex::new(r, i))
+            .collect(),
+    )
+}
+
 /// The modes of the system linearised at state y with the given (frozen) inputs.
 pub fn modes(system: &System, y: &[f64], inputs: &Inputs) -> Modes {
     let keep = dynamic_states(system);
     let a = jacobian(system, y, inputs, &keep);
-    // faer's QR algorithm: nalgebra's Schur iteration has no iteration limit and did not end on
-    // the EU11 with a soft vertical track model.
-    let n = a.nrows();
-    let eig: Vec<Complex<f64>> = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)])
-        .eigenvalues()
-        .map(|v| v.iter().map(|c| Complex::new(c.re, c.im)).collect())
-        .unwrap_or_default();
+    let eig = eigenvalues(&a).unwrap_or_default();
     let largest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
     let mut modes = Vec::new();
     let mut real_modes = Vec::new();
@@ -178,4 +219,39 @@ pub fn at_operating_point(
     };
     let m = modes(&system, &state, &inputs);
     Ok((system, state, m))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 45 identical damped oscillators, λ = −a ± i w, weakly coupled in a chain (90 states,
+    /// above the 75 where faer's default takes the blocked QR): the coupling ε splits the
+    /// repeated pairs by at most 2ε, so every eigenvalue lies within 2ε of −a ± i w; their
+    /// sum is the trace.
+    #[test]
+    fn repeated_pairs_are_found() {
+        let (blocks, a_re, w, eps) = (45, 2.0, 100.0, 1e-3);
+        let n = 2 * blocks;
+        let mut m = DMatrix::<f64>::zeros(n, n);
+        for b in 0..blocks {
+            let i = 2 * b;
+            m[(i, i)] = -a_re;
+            m[(i + 1, i + 1)] = -a_re;
+            m[(i, i + 1)] = w;
+            m[(i + 1, i)] = -w;
+            if b + 1 < blocks {
+                m[(i, i + 2)] = eps;
+                m[(i + 2, i)] = eps;
+            }
+        }
+        let eig = eigenvalues(&m).expect("converges");
+        assert_eq!(eig.len(), n);
+        for l in &eig {
+            let d = (l.re + a_re).hypot(l.im.abs() - w);
+            assert!(d <= 2.0 * eps + 1e-9, "{l}");
+        }
+        let trace: f64 = eig.iter().map(|l| l.re).sum();
+        assert!((trace + a_re * n as f64).abs() < 1e-9, "{trace}");
+    }
 }
