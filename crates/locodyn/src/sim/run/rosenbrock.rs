@@ -64,6 +64,18 @@ struct RenewalColour {
     entries: Vec<(usize, usize, f64)>,
 }
 
+/// Whether two values of a Jacobian entry differ by more than rounding.
+fn differs(a: f64, b: f64) -> bool {
+    (a - b).abs() > 1e-12 * a.abs().max(b.abs())
+}
+
+/// The dual state at y, without a direction.
+fn seed(yd: &mut [Dual64], y: &[f64]) {
+    for (d, &v) in yd.iter_mut().zip(y) {
+        *d = Dual64::from(v);
+    }
+}
+
 /// The columns of every colour of a colouring.
 fn groups(colour: &[Option<usize>], count: usize) -> Vec<Vec<usize>> {
     let mut out = vec![Vec::new(); count];
@@ -85,9 +97,7 @@ impl ColouredJacobian {
             let inputs = lp.inputs.borrow();
             for j in 0..m {
                 for p in probes {
-                    for (d, &v) in yd.iter_mut().zip(p) {
-                        *d = Dual64::from(v);
-                    }
+                    seed(yd, p);
                     yd[j].eps = f64::NAN;
                     lp.system.rhs(0.0, yd, &inputs, dd);
                     entries.extend((0..m).filter(|&i| dd[i].eps.is_nan()).map(|i| (i, j)));
@@ -105,7 +115,7 @@ impl ColouredJacobian {
         }
         let nnz = pattern.nnz();
         let mut jac = ColouredJacobian {
-            values: vec![0.0; pattern.nnz()],
+            values: vec![0.0; nnz],
             pattern,
             colours: groups(&colour, count),
             renewal: Vec::new(),
@@ -121,7 +131,7 @@ impl ColouredJacobian {
                 None => first = Some(jac.values.clone()),
                 Some(f) => {
                     for ((v, &a), &b) in varies.iter_mut().zip(f).zip(&jac.values) {
-                        *v |= (a - b).abs() > 1e-12 * a.abs().max(b.abs());
+                        *v |= differs(a, b);
                     }
                 }
             }
@@ -133,28 +143,26 @@ impl ColouredJacobian {
 
     /// The renewal's colouring of the entries marked varying.
     fn plan_renewal(&mut self) {
-        let jac = self;
-        jac.renewal.clear();
-        let varies = &jac.varies;
-        let (colour, count) = jac.pattern.colour_entries(varies);
+        let (colour, count) = self.pattern.colour_entries(&self.varies);
+        self.renewal.clear();
         for cols in groups(&colour, count) {
             let mut targets = Vec::new();
             for &j in &cols {
-                for &(i, p) in &jac.columns[j] {
-                    if varies[p] {
+                for &(i, p) in &self.columns[j] {
+                    if self.varies[p] {
                         // The other columns of the colour have constant entries in row i.
-                        let known: f64 = jac
+                        let known: f64 = self
                             .pattern
                             .row(i)
                             .iter()
                             .filter(|&&k| k != j && colour[k] == colour[j])
-                            .map(|&k| jac.values[jac.pattern.position(i, k).expect("in row")])
+                            .map(|&k| self.values[self.pattern.position(i, k).expect("in row")])
                             .sum();
                         targets.push((i, p, known));
                     }
                 }
             }
-            jac.renewal.push(RenewalColour {
+            self.renewal.push(RenewalColour {
                 columns: cols,
                 entries: targets,
             });
@@ -177,7 +185,7 @@ impl ColouredJacobian {
         let evaluations = self.evaluate(lp, t, y, yd, dd);
         let mut changed = false;
         for ((v, &a), &b) in self.varies.iter_mut().zip(&self.previous).zip(&self.values) {
-            if !*v && (a - b).abs() > 1e-12 * a.abs().max(b.abs()) {
+            if !*v && differs(a, b) {
                 *v = true;
                 changed = true;
             }
@@ -198,9 +206,7 @@ impl ColouredJacobian {
         dd: &mut [Dual64],
     ) -> u64 {
         let inputs = lp.inputs.borrow();
-        for (d, &v) in yd.iter_mut().zip(y) {
-            *d = Dual64::from(v);
-        }
+        seed(yd, y);
         for cols in &self.colours {
             for &j in cols {
                 yd[j].eps = 1.0;
@@ -219,9 +225,7 @@ impl ColouredJacobian {
     /// Evaluates the varying entries at (t, y); returns the number of dual right-hand sides.
     fn renew(&mut self, lp: &Loop, t: f64, y: &[f64], yd: &mut [Dual64], dd: &mut [Dual64]) -> u64 {
         let inputs = lp.inputs.borrow();
-        for (d, &v) in yd.iter_mut().zip(y) {
-            *d = Dual64::from(v);
-        }
+        seed(yd, y);
         for colour in &self.renewal {
             for &j in &colour.columns {
                 yd[j].eps = 1.0;
