@@ -364,6 +364,8 @@ pub struct WheelContact<S> {
     pub lateral_force: S,
     /// The lateral slip velocity Δv_y = Δφ_z v [m/s] (seed 000 eq. 7).
     pub lateral_slip: S,
+    /// The wheel load the force was taken at [N].
+    pub load_n: S,
 }
 
 /// Powers of a network at one instant, for the energy ledger [W].
@@ -659,12 +661,15 @@ impl Network {
             yaw_speed: rail_speed - axle,
             lateral_force,
             lateral_slip,
+            load_n,
         }
     }
 
     /// Writes the network's derivatives into dy and returns the force on the vehicle's body
-    /// (moving at v, under pitch moment `body_moment`) and the powers. Allocates nothing: the
-    /// node and mass accumulators are their slots of dy.
+    /// (moving at v, under pitch moment `body_moment`) and the powers; with `contacts` (one per
+    /// wheel) also each wheel's contact, for the recorded signals. Allocates nothing: the node
+    /// and mass accumulators are their slots of dy.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     pub fn rhs<S: Real>(
         &self,
@@ -674,6 +679,7 @@ impl Network {
         body_moment: S,
         motor_torques_nm: &[f64],
         dy: &mut [S],
+        mut contacts: Option<&mut [WheelContact<S>]>,
     ) -> NetworkPowers<S> {
         let t = site.t;
         let n = self.nodes.len();
@@ -748,6 +754,9 @@ impl Network {
             p.contact += f * c.slip;
             p.wheel_force += f;
             p.curving_yaw += f * c.yaw_speed;
+            if let Some(out) = contacts.as_deref_mut() {
+                out[k] = c;
+            }
         }
         for (j, pm) in self.motors.iter().enumerate() {
             let n = pm.motor.model.state_count();

@@ -118,8 +118,12 @@ fn steady_wheel_loads_follow_the_pitch_balance() {
     let (system, y, _) = at_initial_steady_state(&sc).expect("steady");
     let names = system.signal_names();
     let mut out = vec![0.0; system.signal_count()];
-    let mut scratch = vec![0.0; system.len()];
-    system.signals(0.0, &y, &system.default_inputs(), &mut out, &mut scratch);
+    let mut buffers = system.signal_buffers();
+    system.signals(0.0, &y, &system.default_inputs(), &mut out, &mut buffers);
+    // The derivative the signals leave is the right-hand side's, to the bit.
+    let mut dy = vec![0.0; system.len()];
+    system.rhs(0.0, &y, &system.default_inputs(), &mut dy);
+    assert_eq!(buffers.derivative, dy);
     let get = |n: &str| out[names.iter().position(|s| s == n).unwrap()];
     let body = 33e3 * 5.0 / 50.0 / 4.0;
     let bogie = 12.5e3 * 1.3 / (2.0 * 1.3 * 1.3) / 2.0;
@@ -159,8 +163,8 @@ fn without_heights_the_loads_are_static() {
     let names = system.signal_names();
     assert!(!names.iter().any(|n| n == "w1l_load_n"));
     let mut out = vec![0.0; system.signal_count()];
-    let mut scratch = vec![0.0; system.len()];
-    system.signals(0.0, &y, &system.default_inputs(), &mut out, &mut scratch);
+    let mut buffers = system.signal_buffers();
+    system.signals(0.0, &y, &system.default_inputs(), &mut out, &mut buffers);
     let i = names
         .iter()
         .position(|s| s == "axle1_wheel_load_n")

@@ -11,4 +11,4 @@ pub mod system;
 
 pub use ledger::EnergyLedger;
 pub use run::{run, Failure, RunResult, SetupError, SolverStats, StopReason, TimeSeries};
-pub use system::{Inputs, LedgerTerm, System};
+pub use system::{Inputs, LedgerTerm, SignalBuffers, System};

@@ -27,7 +27,7 @@ use super::controller::{
 };
 use super::ledger::EnergyLedger;
 use super::steady::{self, SteadyUnknown};
-use super::system::{Inputs, System, V, X};
+use super::system::{Inputs, SignalBuffers, System, V, X};
 use crate::scenario::{
     ControllerSpec, Initialisation, Located, Scenario, SlipReference, SolverMethod,
 };
@@ -525,8 +525,8 @@ struct Recorder {
     selected: Vec<usize>,
     series: TimeSeries,
     scratch: Vec<f64>,
-    /// A derivative evaluation for the signals.
-    derivatives: Vec<f64>,
+    /// The signals' derivative evaluation and wheel contacts.
+    buffers: SignalBuffers,
     /// The controllers' held inputs at the sample (reused: no allocation per sample).
     inputs: Option<Inputs>,
     interval: f64,
@@ -539,7 +539,7 @@ impl Recorder {
         wanted: Option<&[Located<String>]>,
         interval: f64,
         capacity: usize,
-        states: usize,
+        buffers: SignalBuffers,
     ) -> Result<Recorder, SetupError> {
         let selected: Vec<usize> = match wanted {
             None => (0..all_names.len()).collect(),
@@ -573,7 +573,7 @@ impl Recorder {
             .collect();
         Ok(Recorder {
             scratch: vec![0.0; all_names.len()],
-            derivatives: vec![0.0; states],
+            buffers,
             inputs: None,
             selected,
             series: TimeSeries { names, columns },
@@ -586,15 +586,18 @@ impl Recorder {
         self.next_index as f64 * self.interval
     }
 
-    fn push(&mut self, system: &System, controllers: &Controllers, t: f64, y: &[f64]) {
+    /// Records the signals at (t, y) with the controllers' held inputs and returns the
+    /// derivative f(t, y) they were taken from.
+    fn push(&mut self, system: &System, controllers: &Controllers, t: f64, y: &[f64]) -> &[f64] {
         let inputs = self.inputs.get_or_insert_with(|| controllers.inputs());
         controllers.update_inputs(inputs);
         let nb = system.signal_count();
-        system.signals(t, y, inputs, &mut self.scratch[..nb], &mut self.derivatives);
+        system.signals(t, y, inputs, &mut self.scratch[..nb], &mut self.buffers);
         controllers.signals(&mut self.scratch[nb..]);
         for (col, &i) in self.series.columns.iter_mut().zip(&self.selected) {
             col.push(self.scratch[i]);
         }
+        &self.buffers.derivative
     }
 
     fn last_time(&self) -> Option<f64> {
@@ -637,7 +640,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
         sc.output.signals.as_deref(),
         sc.output.interval_s,
         capacity,
-        system.len(),
+        system.signal_buffers(),
     )?;
 
     let clock = Instant::now();

@@ -6,7 +6,7 @@
 //! ledger closes to the integration tolerance.
 
 use crate::coupler::Coupler;
-use crate::mechanics::{DcLink, Network, PlacedMotor, WheelSite};
+use crate::mechanics::{DcLink, Network, PlacedMotor, WheelContact, WheelSite};
 use crate::motor::supply::Supply;
 use crate::real::Real;
 use crate::scenario::{Scenario, Schedule};
@@ -87,6 +87,14 @@ impl LedgerTerm {
             LedgerTerm::CurvingYawWork => "curving_yaw_work_j",
         }
     }
+}
+
+/// What [`System::signals`] works in (from [`System::signal_buffers`]).
+pub struct SignalBuffers {
+    /// The derivative f(t, y) at the recorded point: the first stage of a step from there.
+    pub derivative: Vec<f64>,
+    /// Each wheel's contact (the drives' wheels in order).
+    contacts: Vec<WheelContact<f64>>,
 }
 
 /// Held inputs from the discrete controllers (zero-order hold between samples).
@@ -1137,6 +1145,20 @@ impl System {
     /// each vehicle's forces before they are divided by its mass.
     #[inline]
     pub fn rhs<S: Real>(&self, t: f64, y: &[S], inputs: &Inputs, dy: &mut [S]) {
+        self.rhs_and_contacts(t, y, inputs, dy, None);
+    }
+
+    /// [`System::rhs`], with `contacts` (one per wheel, the drives' wheels in order) also each
+    /// wheel's contact as the derivative took it.
+    #[inline]
+    fn rhs_and_contacts<S: Real>(
+        &self,
+        t: f64,
+        y: &[S],
+        inputs: &Inputs,
+        dy: &mut [S],
+        mut contacts: Option<&mut [WheelContact<S>]>,
+    ) {
         let u = self.throttle(t, inputs);
         let zero = S::zero();
         let nv = self.train.vehicles.len();
@@ -1164,11 +1186,16 @@ impl System {
         let (mut motor, mut damping, mut contact) = (zero, zero, zero);
         let (mut input, mut motor_loss, mut converter_loss) = (zero, zero, zero);
         let (mut track_input, mut vertical, mut yaw) = (zero, zero, zero);
+        let mut wheel0 = 0;
         for net in &self.networks {
             let iv = self.vehicle_speed_index(net.vehicle);
             let site = self.site(t, self.vehicle_front(y, net.vehicle).re(), net.vehicle, y);
             let moment = self.body_moment(net, y);
-            let p = net.rhs(y, y[iv], site, moment, &inputs.motor_torque_nm, dy);
+            let wheels = contacts
+                .as_deref_mut()
+                .map(|c| &mut c[wheel0..wheel0 + net.wheels.len()]);
+            wheel0 += net.wheels.len();
+            let p = net.rhs(y, y[iv], site, moment, &inputs.motor_torque_nm, dy, wheels);
             dy[iv] += p.traction_force;
             motor += p.motor;
             damping += p.damping;
@@ -1304,18 +1331,44 @@ impl System {
         motors + links
     }
 
-    /// Writes the signals of [`System::signal_names`] at (t, y) into `out`; `scratch` (of the
-    /// system's length) takes a derivative evaluation.
+    /// The buffers [`System::signals`] works in.
+    pub fn signal_buffers(&self) -> SignalBuffers {
+        let none = WheelContact {
+            force: 0.0,
+            slip: 0.0,
+            rolling_radius_m: 0.0,
+            yaw_speed: 0.0,
+            lateral_force: 0.0,
+            lateral_slip: 0.0,
+            load_n: 0.0,
+        };
+        let wheels = self.networks.iter().map(|n| n.wheels.len()).sum();
+        SignalBuffers {
+            derivative: vec![0.0; self.len()],
+            contacts: vec![none; wheels],
+        }
+    }
+
+    /// Writes the signals of [`System::signal_names`] at (t, y) into `out`, and the derivative
+    /// f(t, y) they are taken from into `buffers.derivative` (the wheels' forces and the lead
+    /// vehicle's acceleration are those of one right-hand side evaluation).
     pub fn signals(
         &self,
         t: f64,
         y: &[f64],
         inputs: &Inputs,
         out: &mut [f64],
-        scratch: &mut [f64],
+        buffers: &mut SignalBuffers,
     ) {
-        // Each wheel's force is evaluated once, into its own column; the totals and the axle
-        // signals are read from there.
+        self.rhs_and_contacts(
+            t,
+            y,
+            inputs,
+            &mut buffers.derivative,
+            Some(&mut buffers.contacts),
+        );
+        // Each wheel's force goes into its own column; the totals and the axle signals are
+        // read from there.
         let mut forces = self.forces_but_wheels(t, y, inputs);
         let x = y[X];
         out[0] = t;
@@ -1358,10 +1411,8 @@ impl System {
                 out[k] = net.link_force(i, y, v).0;
                 k += 1;
             }
-            let site = self.site(t, self.vehicle_front(y, net.vehicle), net.vehicle, y);
-            let moment = self.body_moment(net, y);
-            for i in 0..net.wheels.len() {
-                let c = net.wheel_force(i, y, v, site, moment);
+            for _ in 0..net.wheels.len() {
+                let c = buffers.contacts[wheel];
                 out[k] = c.force;
                 out[k + 1] = c.slip;
                 k += 2;
@@ -1375,7 +1426,7 @@ impl System {
                 }
                 wheel += 1;
                 if Self::loads_vary(net) {
-                    out[k] = net.wheel_load(i, y, v, site, moment);
+                    out[k] = c.load_n;
                     k += 1;
                 }
             }
@@ -1401,16 +1452,8 @@ impl System {
             }
         }
         out[6] = forces.traction;
-        // The lead vehicle's acceleration: of the whole train when it is rigid, from a
-        // derivative evaluation when its vehicles are coupled or its drives have masses.
-        let moving = self.networks.iter().any(|n| !n.masses.is_empty());
-        out[3] = match &self.chain {
-            None if !moving => forces.net() / self.train.effective_mass_kg,
-            _ => {
-                self.rhs(t, y, inputs, scratch);
-                scratch[V]
-            }
-        };
+        // The lead vehicle's acceleration (of the whole train when it is rigid).
+        out[3] = buffers.derivative[V];
         for (i, sp) in self.supplies.iter().enumerate() {
             let n = sp.supply.state_count();
             let x = &y[sp.state0..sp.state0 + n];

@@ -14,15 +14,15 @@ use crate::sim::system::{V, X};
 
 /// A one-step method with fixed steps, driven by [`Loop::drive_fixed`].
 pub(super) trait Stepper {
-    /// One step from (t0, y) to t1: the state at t1 into `y1` and f(t0, y) into `f0` (the
-    /// interpolant's slope at the step's start). An error stops the run with its message.
+    /// One step from (t0, y), where the derivative is f0 = f(t0, y), to t1: the state at t1
+    /// into `y1`. An error stops the run with its message.
     fn step(
         &mut self,
         lp: &Loop,
         t0: f64,
         t1: f64,
         y: &[f64],
-        f0: &mut [f64],
+        f0: &[f64],
         y1: &mut [f64],
     ) -> Result<(), String>;
 
@@ -62,11 +62,10 @@ impl Stepper for Rk4 {
         t0: f64,
         t1: f64,
         y: &[f64],
-        k1: &mut [f64],
+        k1: &[f64],
         y1: &mut [f64],
     ) -> Result<(), String> {
         let h = t1 - t0;
-        lp.eval(t0, y, k1);
         axpy(&mut self.tmp, y, 0.5 * h, k1);
         lp.eval(t0 + 0.5 * h, &self.tmp, &mut self.k2);
         axpy(&mut self.tmp, y, 0.5 * h, &self.k2);
@@ -152,8 +151,6 @@ impl Loop<'_> {
         let tol = |t: f64| 1e-9 * t.abs().max(1.0);
         let (mut t, mut bp_index, mut steps, mut restarts) = (0.0, 0, 0usize, 0usize);
         let mut last_progress = Instant::now();
-        rec.push(self.system, controllers, 0.0, &y);
-        rec.next_index = 1;
         let stop = 'outer: loop {
             while bp_index < self.time_bps.len() && self.time_bps[bp_index] <= t + tol(t) {
                 bp_index += 1;
@@ -183,6 +180,17 @@ impl Loop<'_> {
                 }
                 let t0 = t_seg + j as f64 * h;
                 let t1 = if j + 1 == m { t_next } else { t0 + h };
+                // A grid point at the step's start (after the controllers' update at a
+                // sample) is recorded with the derivative the step begins with.
+                if (rec.next_time() - t0).abs() <= tol(t0) {
+                    st.f0
+                        .copy_from_slice(rec.push(self.system, controllers, t0, &y));
+                    debug_assert_eq!(rec.inputs.as_ref(), Some(&*self.inputs.borrow()));
+                    rec.next_index += 1;
+                    self.rhs_count.set(self.rhs_count.get() + 1);
+                } else {
+                    self.eval(t0, &y, &mut st.f0);
+                }
                 if let Err(message) = stepper.step(self, t0, t1, &y, &mut st.f0, &mut st.y1) {
                     break 'outer StopReason::Failure(Failure {
                         time_s: t0,
@@ -194,7 +202,6 @@ impl Loop<'_> {
                 if let Some(f) = self.check_finite(&st.y1, t1) {
                     break 'outer StopReason::Failure(f);
                 }
-                let mut have_f1 = false;
                 // A stop event inside the step: bisection on the interpolant.
                 let (g0, g1) = (self.events(setup, &y), self.events(setup, &st.y1));
                 if let Some(k) = (0..2).find(|&k| g0[k] > 0.0 && g1[k] <= 0.0) {
@@ -220,30 +227,15 @@ impl Loop<'_> {
                         StopReason::Speed
                     };
                 }
-                // The grid points inside the step (the segment's end is recorded after the
-                // controllers' update there).
-                let limit = if j + 1 == m {
-                    t1 - tol(t1)
-                } else {
-                    t1 + tol(t1)
-                };
+                // The grid points inside the step, from its interpolant (one at its end is the
+                // next step's start).
+                let limit = t1 - tol(t1);
                 if rec.next_time() <= limit {
-                    if (rec.next_time() - t1).abs() > tol(t1) || rec.next_time() < t1 - tol(t1) {
-                        self.eval(t1, &st.y1, &mut st.f1);
-                        have_f1 = true;
-                    }
+                    self.eval(t1, &st.y1, &mut st.f1);
                     while rec.next_time() <= limit {
                         let tr = rec.next_time();
-                        if (tr - t1).abs() <= tol(t1) {
-                            rec.push(self.system, controllers, tr, &st.y1);
-                        } else {
-                            if !have_f1 {
-                                self.eval(t1, &st.y1, &mut st.f1);
-                                have_f1 = true;
-                            }
-                            hermite(&y, &st.f0, &st.y1, &st.f1, h, (tr - t0) / h, &mut st.dense);
-                            rec.push(self.system, controllers, tr, &st.dense);
-                        }
+                        hermite(&y, &st.f0, &st.y1, &st.f1, h, (tr - t0) / h, &mut st.dense);
+                        rec.push(self.system, controllers, tr, &st.dense);
                         rec.next_index += 1;
                     }
                 }
@@ -262,10 +254,6 @@ impl Loop<'_> {
             controllers.sample_due(t, &y, log);
             controllers.update_inputs(&mut self.inputs.borrow_mut());
             restarts += 1;
-            if (rec.next_time() - t).abs() <= tol(t) {
-                rec.push(self.system, controllers, t, &y);
-                rec.next_index += 1;
-            }
         };
         let final_time = match stop {
             StopReason::Time => self.stop_time,

@@ -356,13 +356,12 @@ impl Stepper for Ros2<'_> {
         t0: f64,
         t1: f64,
         y: &[f64],
-        f0: &mut [f64],
+        f0: &[f64],
         y1: &mut [f64],
     ) -> Result<(), String> {
         let h = t1 - t0;
         self.prepare(lp, t0, h, y)?;
         let m = self.m;
-        lp.eval(t0, y, f0);
         self.k1.copy_from_slice(f0);
         self.lu.solve(&mut self.k1[..m]);
         super::fixed::axpy(&mut self.stage, y, h, &self.k1);
