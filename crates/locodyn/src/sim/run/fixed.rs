@@ -191,7 +191,7 @@ impl Loop<'_> {
                 } else {
                     self.eval(t0, &y, &mut st.f0);
                 }
-                if let Err(message) = stepper.step(self, t0, t1, &y, &mut st.f0, &mut st.y1) {
+                if let Err(message) = stepper.step(self, t0, t1, &y, &st.f0, &mut st.y1) {
                     break 'outer StopReason::Failure(Failure {
                         time_s: t0,
                         state: None,
