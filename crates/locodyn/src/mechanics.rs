@@ -307,9 +307,11 @@ pub struct PlacedMotor {
 #[derive(Clone, Debug)]
 pub struct Network {
     pub nodes: Vec<Node>,
-    /// 1 / the nodes' inertias and 1 / the masses: the right-hand side multiplies.
+    /// 1 / the nodes' inertias, 1 / the masses and 1 / the springs' ratios: the right-hand side
+    /// multiplies.
     pub inverse_inertia: Vec<f64>,
     pub inverse_mass: Vec<f64>,
+    pub inverse_ratio: Vec<f64>,
     pub springs: Vec<Spring>,
     pub masses: Vec<Mass>,
     pub links: Vec<Link>,
@@ -569,7 +571,7 @@ impl Network {
     #[inline]
     pub fn spring_torque<S: Real>(&self, k: usize, y: &[S]) -> (S, S, S) {
         let s = &self.springs[k];
-        let rate = y[self.omega0 + s.from] / s.ratio - y[self.omega0 + s.to];
+        let rate = y[self.omega0 + s.from] * self.inverse_ratio[k] - y[self.omega0 + s.to];
         let (elastic, damped) = s.elastic_torque(y[self.theta0 + k]);
         let damping = if damped {
             rate * s.damping_nmsprad
@@ -705,7 +707,7 @@ impl Network {
         for (k, s) in self.springs.iter().enumerate() {
             let (torque, rate, dissipation) = self.spring_torque(k, y);
             dy[self.theta0 + k] = rate;
-            dy[self.omega0 + s.from] -= torque / s.ratio;
+            dy[self.omega0 + s.from] -= torque * self.inverse_ratio[k];
             dy[self.omega0 + s.to] += torque;
             p.damping += dissipation;
         }

@@ -143,11 +143,12 @@ impl Polach {
             return S::zero();
         }
         let v_ref = reference_speed(speed, self.regularisation_speed_mps);
-        let creep = slip_velocity.abs() / v_ref;
         let mu = self.params.friction(slip_velocity) * mu_scale;
         let p = &self.patch;
-        let eps = creep * (p.shear_modulus_pa * std::f64::consts::PI * p.a_m * p.b_m * p.c11 / 4.0)
-            / (wheel_load_n * mu);
+        // ε with the creep |w|/v_ref in it: one division.
+        let eps = slip_velocity.abs()
+            * (p.shear_modulus_pa * std::f64::consts::PI * p.a_m * p.b_m * p.c11 / 4.0)
+            / (v_ref * wheel_load_n * mu);
         let f = shape(eps, self.params.k_a, self.params.k_s) * wheel_load_n * mu;
         if slip_velocity.re() < 0.0 {
             -f
@@ -186,9 +187,8 @@ impl Polach {
         let p = &self.patch;
         let (cos_x, cos_y) = (slip_x / w, slip_y / w);
         let cjj = ((cos_x * p.c11).powi(2) + (cos_y * p.c22).powi(2)).sqrt();
-        let eps =
-            (w / v_ref) * cjj * (p.shear_modulus_pa * std::f64::consts::PI * p.a_m * p.b_m / 4.0)
-                / (wheel_load_n * mu);
+        let eps = w * cjj * (p.shear_modulus_pa * std::f64::consts::PI * p.a_m * p.b_m / 4.0)
+            / (v_ref * wheel_load_n * mu);
         let f = shape(eps, self.params.k_a, self.params.k_s) * wheel_load_n * mu;
         (f * cos_x, f * cos_y)
     }

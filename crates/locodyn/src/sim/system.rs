@@ -171,6 +171,8 @@ pub struct System {
     inverse_vehicle_inertia: Vec<f64>,
     /// The inertia of a rigid train's speed state [kg].
     rigid_inertia_kg: f64,
+    /// Its reciprocal, which the right-hand side multiplies with.
+    inverse_rigid_inertia: f64,
     /// Each axle's drive and wheels, for the axle signals.
     axles: Vec<(usize, Vec<usize>)>,
     /// The curving effects on the wheels, if the scenario has them.
@@ -366,6 +368,7 @@ impl System {
             networks.push(Network {
                 inverse_inertia: d.nodes.iter().map(|n| 1.0 / n.inertia_kgm2).collect(),
                 inverse_mass: d.masses.iter().map(|m| 1.0 / m.mass_kg).collect(),
+                inverse_ratio: d.springs.iter().map(|s| 1.0 / s.ratio).collect(),
                 vertical: d.vertical.clone(),
                 vertical0,
                 nodes: d.nodes.clone(),
@@ -472,6 +475,7 @@ impl System {
             inverse_vehicle_inertia: vehicle_inertia_kg.iter().map(|m| 1.0 / m).collect(),
             vehicle_inertia_kg,
             rigid_inertia_kg,
+            inverse_rigid_inertia: 1.0 / rigid_inertia_kg,
             train,
             networks,
             supplies,
@@ -1241,8 +1245,8 @@ impl System {
         match &self.chain {
             None => {
                 let f = self.train.forces(y[X], y[V], zero);
-                dy[V] =
-                    (dy[V] - f.resistance - f.curve_resistance - f.gravity) / self.rigid_inertia_kg;
+                dy[V] = (dy[V] - f.resistance - f.curve_resistance - f.gravity)
+                    * self.inverse_rigid_inertia;
                 resistance = f.resistance * y[V];
                 curve = f.curve_resistance * y[V];
                 gravity = f.gravity * y[V];
