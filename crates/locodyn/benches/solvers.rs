@@ -75,16 +75,33 @@ fn solvers(c: &mut Criterion) {
 
 /// SD1 with fixed steps aligned to its 1 kHz controller (RK4, four right-hand sides a step, and
 /// ros2_low_damping, two and two triangular solves), timed as the control issue asks: the
-/// simulation loop only (`wall_time_s` of the run: no parsing, no steady-state solve).
+/// simulation loop only (`wall_time_s` of the run: no parsing, no steady-state solve). What the
+/// recording costs: ros2_low_damping again with only `v_mps` recorded (the other 34 columns'
+/// storage) and with all signals every 10 ms (their evaluation as well).
 fn sd1_loop(c: &mut Criterion) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../benchmarks/sd1.toml");
     let text = std::fs::read_to_string(path).expect("benchmarks/sd1.toml");
     let mut group = c.benchmark_group("sd1_loop");
     group.sample_size(20);
-    for method in ["rk4", "ros2_low_damping"] {
-        let o = vec![Override::parse(&format!("solver.method=\"{method}\"")).unwrap()];
+    let cases = [
+        ("rk4_1ms", "rk4", None),
+        ("ros2_low_damping_1ms", "ros2_low_damping", None),
+        (
+            "ros2_low_damping_1ms_recording_v_only",
+            "ros2_low_damping",
+            Some("output.signals=[\"v_mps\"]"),
+        ),
+        (
+            "ros2_low_damping_1ms_recording_every_10ms",
+            "ros2_low_damping",
+            Some("output.interval=10 ms"),
+        ),
+    ];
+    for (name, method, extra) in cases {
+        let mut o = vec![Override::parse(&format!("solver.method=\"{method}\"")).unwrap()];
+        o.extend(extra.map(|e| Override::parse(e).unwrap()));
         let sc = scenario::load(path, &text, o).expect("valid").0;
-        group.bench_function(format!("{method}_1ms"), |b| {
+        group.bench_function(name, |b| {
             b.iter_custom(|iters| {
                 let mut total = std::time::Duration::ZERO;
                 for _ in 0..iters {
