@@ -233,13 +233,18 @@ fn reference(rd: f64, controlled: bool, t_end: f64) -> Metrics {
     }
 }
 
-fn locodyn_run(file: &str) -> (sim::RunResult, Metrics) {
+/// The benchmark file run by locodyn, with the overrides `set` (a solver method).
+fn locodyn_run(file: &str, set: &[&str]) -> (sim::RunResult, Metrics) {
     let path = format!(
         "{}/../../benchmarks/{file}.toml",
         env!("CARGO_MANIFEST_DIR")
     );
     let text = std::fs::read_to_string(&path).unwrap();
-    let (sc, _) = scenario::load(&path, &text, vec![]).unwrap();
+    let o = set
+        .iter()
+        .map(|s| scenario::Override::parse(s).unwrap())
+        .collect();
+    let (sc, _) = scenario::load(&path, &text, o).unwrap();
     let r = sim::run(&sc, &mut |_| {}).unwrap();
     let t = r.series.column("t_s").unwrap();
     let f1 = r.series.column("contact1_force_n").unwrap();
@@ -267,12 +272,12 @@ fn locodyn_run(file: &str) -> (sim::RunResult, Metrics) {
     (r, m)
 }
 
-fn compare(file: &str, rd: f64, reduce_tolerance: Option<usize>) {
+fn compare(file: &str, rd: f64, reduce_tolerance: Option<usize>, set: &[&str]) {
     let want = reference(rd, true, 10.0);
-    let (_, got) = locodyn_run(file);
+    let (_, got) = locodyn_run(file, set);
     // Printed for docs/validation.md: `cargo test --test sd1_crosscheck -- --nocapture`.
     eprintln!(
-        "{file}: final speed {:.6} / {:.6} m/s, mean force {:.1} / {:.1} N, episodes {:?} / {:?}, REDUCE entries {} / {} (locodyn / reference)",
+        "{file} {set:?}: final speed {:.6} / {:.6} m/s, mean force {:.1} / {:.1} N, episodes {:?} / {:?}, REDUCE entries {} / {} (locodyn / reference)",
         got.final_speed, want.final_speed, got.mean_force, want.mean_force, got.episodes, want.episodes, got.reduce_entries, want.reduce_entries
     );
     let dv = (got.final_speed - want.final_speed).abs() / want.final_speed;
@@ -313,7 +318,7 @@ fn compare(file: &str, rd: f64, reduce_tolerance: Option<usize>) {
 #[test]
 fn sd1_open_agrees_with_the_independent_implementation() {
     let want = reference(0.0, false, 3.0);
-    let (_, got) = locodyn_run("sd1_open");
+    let (_, got) = locodyn_run("sd1_open", &[]);
     assert!(
         (got.final_speed - want.final_speed).abs() < 1e-5 * want.final_speed,
         "{} vs {}",
@@ -324,23 +329,38 @@ fn sd1_open_agrees_with_the_independent_implementation() {
 
 #[test]
 fn sd1_rd2000_agrees() {
-    compare("sd1_rd2000", 2000.0, Some(1));
+    compare("sd1_rd2000", 2000.0, Some(1), &[]);
 }
 
 #[test]
 fn sd1_rd5000_agrees() {
-    compare("sd1_rd5000", 5000.0, Some(1));
+    compare("sd1_rd5000", 5000.0, Some(1), &[]);
 }
 
 #[test]
 fn sd1_agrees() {
     // r_d = 10 000: the acceleration estimate grazes a_t, REDUCE entries may differ by a few.
-    compare("sd1", 10_000.0, None);
+    compare("sd1", 10_000.0, None, &[]);
 }
 
 #[test]
 fn sd1_rd40000_agrees() {
-    compare("sd1_rd40000", 40_000.0, Some(1));
+    compare("sd1_rd40000", 40_000.0, Some(1), &[]);
+}
+
+/// The fixed-step methods of the speed benchmark (`sd1_loop`: one step per controller sample)
+/// meet the same criteria as the adaptive runs on every controlled SD1 file.
+#[test]
+fn sd1_with_fixed_steps_agrees() {
+    for method in [
+        "solver.method=\"rk4\"",
+        "solver.method=\"ros2_low_damping\"",
+    ] {
+        compare("sd1_rd2000", 2000.0, Some(1), &[method]);
+        compare("sd1_rd5000", 5000.0, Some(1), &[method]);
+        compare("sd1", 10_000.0, None, &[method]);
+        compare("sd1_rd40000", 40_000.0, Some(1), &[method]);
+    }
 }
 
 /// The modal answer of SD1 from a Jacobian assembled by hand from the benchmark's equations
