@@ -76,6 +76,25 @@ fn seed(yd: &mut [Dual64], y: &[f64]) {
     }
 }
 
+/// f at the dual state yd (seeded) with a unit direction in each of `columns`: dd's dual parts
+/// are the sum of those columns of the Jacobian.
+fn along_columns(
+    lp: &Loop,
+    t: f64,
+    inputs: &crate::sim::Inputs,
+    columns: &[usize],
+    yd: &mut [Dual64],
+    dd: &mut [Dual64],
+) {
+    for &j in columns {
+        yd[j].eps = 1.0;
+    }
+    lp.system.rhs(t, yd, inputs, dd);
+    for &j in columns {
+        yd[j].eps = 0.0;
+    }
+}
+
 /// The columns of every colour of a colouring.
 fn groups(colour: &[Option<usize>], count: usize) -> Vec<Vec<usize>> {
     let mut out = vec![Vec::new(); count];
@@ -208,12 +227,8 @@ impl ColouredJacobian {
         let inputs = lp.inputs.borrow();
         seed(yd, y);
         for cols in &self.colours {
+            along_columns(lp, t, &inputs, cols, yd, dd);
             for &j in cols {
-                yd[j].eps = 1.0;
-            }
-            lp.system.rhs(t, yd, &inputs, dd);
-            for &j in cols {
-                yd[j].eps = 0.0;
                 for &(i, p) in &self.columns[j] {
                     self.values[p] = dd[i].eps;
                 }
@@ -227,13 +242,7 @@ impl ColouredJacobian {
         let inputs = lp.inputs.borrow();
         seed(yd, y);
         for colour in &self.renewal {
-            for &j in &colour.columns {
-                yd[j].eps = 1.0;
-            }
-            lp.system.rhs(t, yd, &inputs, dd);
-            for &j in &colour.columns {
-                yd[j].eps = 0.0;
-            }
+            along_columns(lp, t, &inputs, &colour.columns, yd, dd);
             for &(i, p, known) in &colour.entries {
                 self.values[p] = dd[i].eps - known;
             }
@@ -419,7 +428,8 @@ mod tests {
             atol: Vec::new(),
             jvp_count: &jvp_count,
         };
-        let mut ros2 = Ros2::new(&lp, &setup, 1.0 + std::f64::consts::FRAC_1_SQRT_2);
+        let gamma = crate::scenario::SolverMethod::Ros2.rosenbrock_gamma();
+        let mut ros2 = Ros2::new(&lp, &setup, gamma.expect("a Rosenbrock method"));
         let m = ros2.m;
         let j = &ros2.jacobian;
         assert!(j.colours.len() < m / 2, "{} colours", j.colours.len());
