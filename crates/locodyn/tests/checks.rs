@@ -2,7 +2,7 @@
 //! fixed 6 mm semi-axes of the seed-002 drive at 147.15 kN: 1951 MPa), the coupling unbalance of
 //! seed-001 eq. 3, and summary.json carrying every check.
 
-use locodyn::analysis::checks::{design_checks, Status};
+use locodyn::analysis::checks::{design_checks, Check, Status};
 use locodyn::analysis::metrics::metrics;
 use locodyn::scenario::{self, Override, Scenario};
 use locodyn::sim;
@@ -13,6 +13,23 @@ fn load(text: &str, set: &[&str]) -> Scenario {
         Ok((s, _)) => s,
         Err(e) => panic!("{e:?}"),
     }
+}
+
+/// The design check `name` after running `sc`.
+fn run_check(sc: &Scenario, name: &str) -> Check {
+    let r = sim::run(sc, &mut |_| {}).unwrap();
+    design_checks(sc, &r, &metrics(sc, &r))
+        .into_iter()
+        .find(|c| c.name == name)
+        .unwrap()
+}
+
+fn sd1() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/sd1.toml"
+    ))
+    .unwrap()
 }
 
 fn wu_drive() -> String {
@@ -38,12 +55,7 @@ fn the_hertz_pressure_is_checked_against_its_limit() {
                 &format!("checks.max_contact_pressure={limit}"),
             ],
         );
-        let r = sim::run(&sc, &mut |_| {}).unwrap();
-        let checks = design_checks(&sc, &r, &metrics(&sc, &r));
-        let c = checks
-            .iter()
-            .find(|c| c.name == "contact_pressure")
-            .unwrap();
+        let c = run_check(&sc, "contact_pressure");
         assert_eq!(c.status, status, "{:?}", c.messages);
         assert!(
             c.messages[0].contains(&format!("{:.0} MPa", p0 / 1e6)),
@@ -81,12 +93,7 @@ time = "0.1 s"
             text,
             &[&format!("drives.axle.presets[0].parameters.unbalance={u}")],
         );
-        let r = sim::run(&sc, &mut |_| {}).unwrap();
-        let checks = design_checks(&sc, &r, &metrics(&sc, &r));
-        let c = checks
-            .iter()
-            .find(|c| c.name == "coupling_unbalance")
-            .unwrap();
+        let c = run_check(&sc, "coupling_unbalance");
         assert_eq!(c.status, status, "{:?}", c.messages);
     }
 }
@@ -133,18 +140,8 @@ fn summary_json_carries_every_check_and_metric() {
 /// Polach's slope ∝ 1/v) is far outside it, and the check says which step would do.
 #[test]
 fn the_fixed_step_check_knows_where_rk4_is_stable() {
-    let check = |sc: &locodyn::scenario::Scenario| {
-        let r = sim::run(sc, &mut |_| {}).unwrap();
-        design_checks(sc, &r, &metrics(sc, &r))
-            .into_iter()
-            .find(|c| c.name == "fixed_step_stability")
-            .unwrap()
-    };
-    let sd1 = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1.toml"
-    ))
-    .unwrap();
+    let check = |sc: &Scenario| run_check(sc, "fixed_step_stability");
+    let sd1 = sd1();
     let c = check(&load(&sd1, &["solver.method=\"rk4\"", "stop.time=0.05 s"]));
     assert_eq!(c.status, Status::Passed, "{:?}", c.messages);
     let c = check(&load(
@@ -169,18 +166,8 @@ fn the_fixed_step_check_knows_where_rk4_is_stable() {
 /// the check names it with the step that would keep it below 0.01; at 0.1 ms it passes.
 #[test]
 fn the_damping_check_knows_what_ros2_damps() {
-    let check = |sc: &locodyn::scenario::Scenario| {
-        let r = sim::run(sc, &mut |_| {}).unwrap();
-        design_checks(sc, &r, &metrics(sc, &r))
-            .into_iter()
-            .find(|c| c.name == "fixed_step_damping")
-            .unwrap()
-    };
-    let sd1 = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1.toml"
-    ))
-    .unwrap();
+    let check = |sc: &Scenario| run_check(sc, "fixed_step_damping");
+    let sd1 = sd1();
     let c = check(&load(&sd1, &["solver.method=\"ros2\"", "stop.time=0.05 s"]));
     assert_eq!(c.status, Status::Warning, "{:?}", c.messages);
     assert!(
@@ -219,13 +206,7 @@ fn the_energy_balance_check_flags_a_ledger_that_does_not_close() {
         "/../../scenarios/mueller_straight.toml"
     ))
     .unwrap();
-    let check = |sc: &locodyn::scenario::Scenario| {
-        let r = sim::run(sc, &mut |_| {}).unwrap();
-        design_checks(sc, &r, &metrics(sc, &r))
-            .into_iter()
-            .find(|c| c.name == "energy_balance")
-            .unwrap()
-    };
+    let check = |sc: &Scenario| run_check(sc, "energy_balance");
     let c = check(&load(&text, &["solver.method=\"ros2_low_damping\""]));
     assert_eq!(c.status, Status::Warning, "{:?}", c.messages);
     assert!(c.messages[0].contains("try ros2,"), "{:?}", c.messages);
