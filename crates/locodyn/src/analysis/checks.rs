@@ -576,65 +576,65 @@ mod tests {
         }
         // What the two do to seed 002's 291 Hz gear mesh at 1 ms (docs/kernel.md).
         let omega = 2.0 * std::f64::consts::PI * 291.0;
-        let heavy = ros2_added_damping(omega, 0.013, 1e-3, 1.0 + std::f64::consts::FRAC_1_SQRT_2);
-        let light = ros2_added_damping(omega, 0.013, 1e-3, 1.0 - std::f64::consts::FRAC_1_SQRT_2);
+        let gamma = |m: SolverMethod| m.rosenbrock_gamma().expect("Rosenbrock");
+        let heavy = ros2_added_damping(omega, 0.013, 1e-3, gamma(SolverMethod::Ros2));
+        let light = ros2_added_damping(omega, 0.013, 1e-3, gamma(SolverMethod::Ros2LowDamping));
         assert!(
             (0.4..0.5).contains(&heavy) && (0.01..0.02).contains(&light),
             "{heavy} {light}"
         );
     }
 
+    /// One oscillator stepped by ROS2 with γ against its exact solution.
     fn oscillator_damping(gamma: f64, f_hz: f64, zeta: f64, h: f64) {
-        {
-            let omega = 2.0 * std::f64::consts::PI * f_hz;
-            let j = [[0.0, 1.0], [-omega * omega, -2.0 * zeta * omega]];
-            // M = I − γ h J and its inverse.
-            let m = [
-                [1.0 - gamma * h * j[0][0], -gamma * h * j[0][1]],
-                [-gamma * h * j[1][0], 1.0 - gamma * h * j[1][1]],
+        let omega = 2.0 * std::f64::consts::PI * f_hz;
+        let j = [[0.0, 1.0], [-omega * omega, -2.0 * zeta * omega]];
+        // M = I − γ h J and its inverse.
+        let m = [
+            [1.0 - gamma * h * j[0][0], -gamma * h * j[0][1]],
+            [-gamma * h * j[1][0], 1.0 - gamma * h * j[1][1]],
+        ];
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let solve = |b: [f64; 2]| {
+            [
+                (m[1][1] * b[0] - m[0][1] * b[1]) / det,
+                (m[0][0] * b[1] - m[1][0] * b[0]) / det,
+            ]
+        };
+        let f = |y: [f64; 2]| {
+            [
+                j[0][0] * y[0] + j[0][1] * y[1],
+                j[1][0] * y[0] + j[1][1] * y[1],
+            ]
+        };
+        // The mode's energy norm, ω² x² + v², decays as exp(−2 (ζ + ζ_added) ω t).
+        let energy = |y: [f64; 2]| omega * omega * y[0] * y[0] + y[1] * y[1];
+        let predicted = ros2_added_damping(omega, zeta, h, gamma);
+        // About five decay times.
+        let steps = (5.0 / ((zeta + predicted) * omega * h)) as usize;
+        let mut y = [1.0, 0.0];
+        for _ in 0..steps {
+            let k1 = solve(f(y));
+            let fy = f([y[0] + h * k1[0], y[1] + h * k1[1]]);
+            let k2 = solve([fy[0] - 2.0 * k1[0], fy[1] - 2.0 * k1[1]]);
+            y = [
+                y[0] + h * (1.5 * k1[0] + 0.5 * k2[0]),
+                y[1] + h * (1.5 * k1[1] + 0.5 * k2[1]),
             ];
-            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-            let solve = |b: [f64; 2]| {
-                [
-                    (m[1][1] * b[0] - m[0][1] * b[1]) / det,
-                    (m[0][0] * b[1] - m[1][0] * b[0]) / det,
-                ]
-            };
-            let f = |y: [f64; 2]| {
-                [
-                    j[0][0] * y[0] + j[0][1] * y[1],
-                    j[1][0] * y[0] + j[1][1] * y[1],
-                ]
-            };
-            // The mode's energy norm, ω² x² + v², decays as exp(−2 (ζ + ζ_added) ω t).
-            let energy = |y: [f64; 2]| omega * omega * y[0] * y[0] + y[1] * y[1];
-            let predicted = ros2_added_damping(omega, zeta, h, gamma);
-            // About five decay times.
-            let steps = (5.0 / ((zeta + predicted) * omega * h)) as usize;
-            let mut y = [1.0, 0.0];
-            for _ in 0..steps {
-                let k1 = solve(f(y));
-                let fy = f([y[0] + h * k1[0], y[1] + h * k1[1]]);
-                let k2 = solve([fy[0] - 2.0 * k1[0], fy[1] - 2.0 * k1[1]]);
-                y = [
-                    y[0] + h * (1.5 * k1[0] + 0.5 * k2[0]),
-                    y[1] + h * (1.5 * k1[1] + 0.5 * k2[1]),
-                ];
-            }
-            let t = steps as f64 * h;
-            // Against the exact solution at t, whose energy norm ripples with the phase as the
-            // method's does: x = e^(−ζωt) (cos ω_d t + ζω/ω_d sin ω_d t), v = −ω²/ω_d e^(−ζωt) sin ω_d t.
-            let wd = omega * (1.0 - zeta * zeta).sqrt();
-            let decay = (-zeta * omega * t).exp();
-            let exact = [
-                decay * ((wd * t).cos() + zeta * omega / wd * (wd * t).sin()),
-                -omega * omega / wd * decay * (wd * t).sin(),
-            ];
-            let measured = -(energy(y) / energy(exact)).ln() / (2.0 * omega * t);
-            assert!(
-                (measured - predicted).abs() < 0.02 * predicted.abs() + 1e-4,
-                "γ {gamma}, {f_hz} Hz: measured {measured}, predicted {predicted}"
-            );
         }
+        let t = steps as f64 * h;
+        // Against the exact solution at t, whose energy norm ripples with the phase as the
+        // method's does: x = e^(−ζωt) (cos ω_d t + ζω/ω_d sin ω_d t), v = −ω²/ω_d e^(−ζωt) sin ω_d t.
+        let wd = omega * (1.0 - zeta * zeta).sqrt();
+        let decay = (-zeta * omega * t).exp();
+        let exact = [
+            decay * ((wd * t).cos() + zeta * omega / wd * (wd * t).sin()),
+            -omega * omega / wd * decay * (wd * t).sin(),
+        ];
+        let measured = -(energy(y) / energy(exact)).ln() / (2.0 * omega * t);
+        assert!(
+            (measured - predicted).abs() < 0.02 * predicted.abs() + 1e-4,
+            "γ {gamma}, {f_hz} Hz: measured {measured}, predicted {predicted}"
+        );
     }
 }
