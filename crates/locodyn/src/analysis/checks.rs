@@ -269,7 +269,7 @@ fn fixed_step_stability(sc: &Scenario, all: &Result<modes::Modes, String>) -> Ch
         crate::scenario::SolverMethod::Ros2 | crate::scenario::SolverMethod::Ros2LowDamping => {
             return skipped(
                 NAME,
-                "ros2 is L-stable at any step (fixed_step_damping says what it damps)".into(),
+                "the Rosenbrock methods are L-stable at any step (fixed_step_damping says what they damp)".into(),
             )
         }
         _ => return skipped(NAME, "an adaptive method controls its own steps".into()),
