@@ -370,6 +370,14 @@ pub struct WheelContact<S> {
     pub load_n: S,
 }
 
+/// What [`Network::rhs`] computes on its way that the recorded signals show: each wheel's
+/// contact, each spring's torque and each motor's outputs, in the network's order.
+pub struct NetworkProbe<'a, S> {
+    pub contacts: &'a mut [WheelContact<S>],
+    pub spring_torques_nm: &'a mut [S],
+    pub motors: &'a mut [MotorOutput<S>],
+}
+
 /// Powers of a network at one instant, for the energy ledger [W].
 #[derive(Clone, Copy, Debug)]
 pub struct NetworkPowers<S> {
@@ -560,13 +568,6 @@ impl Network {
         )
     }
 
-    /// The outputs of motor j at state y, for the recorded signals.
-    pub fn motor_signals(&self, j: usize, t: f64, y: &[f64], torques: &[f64]) -> MotorOutput<f64> {
-        let mut dx = [0.0; MAX_MOTOR_STATES];
-        let n = self.motors[j].motor.model.state_count();
-        self.motor_output(j, t, y, torques, &mut dx[..n])
-    }
-
     /// Spring torque [N m], twist rate [rad/s] and damper dissipation [W] at state y.
     #[inline]
     pub fn spring_torque<S: Real>(&self, k: usize, y: &[S]) -> (S, S, S) {
@@ -668,9 +669,9 @@ impl Network {
     }
 
     /// Writes the network's derivatives into dy and returns the force on the vehicle's body
-    /// (moving at v, under pitch moment `body_moment`) and the powers; with `contacts` (one per
-    /// wheel) also each wheel's contact, for the recorded signals. Allocates nothing: the node
-    /// and mass accumulators are their slots of dy.
+    /// (moving at v, under pitch moment `body_moment`) and the powers; with `probe` also each
+    /// wheel's contact, spring's torque and motor's outputs, for the recorded signals.
+    /// Allocates nothing: the node and mass accumulators are their slots of dy.
     #[allow(clippy::too_many_arguments)]
     #[inline]
     pub fn rhs<S: Real>(
@@ -681,7 +682,7 @@ impl Network {
         body_moment: S,
         motor_torques_nm: &[f64],
         dy: &mut [S],
-        mut contacts: Option<&mut [WheelContact<S>]>,
+        mut probe: Option<NetworkProbe<'_, S>>,
     ) -> NetworkPowers<S> {
         let t = site.t;
         let n = self.nodes.len();
@@ -706,6 +707,9 @@ impl Network {
         };
         for (k, s) in self.springs.iter().enumerate() {
             let (torque, rate, dissipation) = self.spring_torque(k, y);
+            if let Some(pr) = probe.as_mut() {
+                pr.spring_torques_nm[k] = torque;
+            }
             dy[self.theta0 + k] = rate;
             dy[self.omega0 + s.from] -= torque * self.inverse_ratio[k];
             dy[self.omega0 + s.to] += torque;
@@ -756,8 +760,8 @@ impl Network {
             p.contact += f * c.slip;
             p.wheel_force += f;
             p.curving_yaw += f * c.yaw_speed;
-            if let Some(out) = contacts.as_deref_mut() {
-                out[k] = c;
+            if let Some(pr) = probe.as_mut() {
+                pr.contacts[k] = c;
             }
         }
         for (j, pm) in self.motors.iter().enumerate() {
@@ -774,6 +778,9 @@ impl Network {
             }
             p.motor_loss += out.motor_loss_w;
             p.converter_loss += out.converter_loss_w;
+            if let Some(pr) = probe.as_mut() {
+                pr.motors[j] = out;
+            }
         }
         let (n, m) = (self.nodes.len(), self.masses.len());
         for (d, &r) in dy[self.omega0..self.omega0 + n]

@@ -1097,6 +1097,11 @@ impl Loop<'_> {
     }
 
     fn check_finite(&self, y: &[f64], t: f64) -> Option<Failure> {
+        // A NaN or an infinity makes the sum no finite number (an overflow of the sum alone
+        // finds no state below): one vectorised pass at every step instead of a branch a state.
+        if y.iter().sum::<f64>().is_finite() {
+            return None;
+        }
         y.iter().position(|v| !v.is_finite()).map(|i| Failure {
             time_s: t,
             state: Some(self.system.state_names()[i].clone()),

@@ -6,8 +6,9 @@
 //! ledger closes to the integration tolerance.
 
 use crate::coupler::Coupler;
-use crate::mechanics::{DcLink, Network, PlacedMotor, WheelContact, WheelSite};
+use crate::mechanics::{DcLink, Network, NetworkProbe, PlacedMotor, WheelContact, WheelSite};
 use crate::motor::supply::Supply;
+use crate::motor::MotorOutput;
 use crate::real::Real;
 use crate::scenario::{Scenario, Schedule};
 use crate::track::CurveResistance;
@@ -93,8 +94,19 @@ impl LedgerTerm {
 pub struct SignalBuffers {
     /// The derivative f(t, y) at the recorded point: the first stage of a step from there.
     pub derivative: Vec<f64>,
-    /// Each wheel's contact (the drives' wheels in order).
-    contacts: Vec<WheelContact<f64>>,
+    probe: Probe<f64>,
+}
+
+/// What one right-hand side evaluation computes on its way that the signals show, so that
+/// they need not compute it again: each wheel's contact, spring's torque and motor's outputs
+/// (the drives' in order) and the train's forces but the wheels'.
+struct Probe<S> {
+    contacts: Vec<WheelContact<S>>,
+    spring_torques_nm: Vec<S>,
+    motors: Vec<MotorOutput<S>>,
+    /// The traction of the traction units, the resistance, curve resistance and gravity,
+    /// summed over the vehicles.
+    forces: TrainForces<S>,
 }
 
 /// Held inputs from the discrete controllers (zero-order hold between samples).
@@ -1149,19 +1161,18 @@ impl System {
     /// each vehicle's forces before they are divided by its mass.
     #[inline]
     pub fn rhs<S: Real>(&self, t: f64, y: &[S], inputs: &Inputs, dy: &mut [S]) {
-        self.rhs_and_contacts(t, y, inputs, dy, None);
+        self.rhs_and_probe(t, y, inputs, dy, None);
     }
 
-    /// [`System::rhs`], with `contacts` (one per wheel, the drives' wheels in order) also each
-    /// wheel's contact as the derivative took it.
+    /// [`System::rhs`], with `probe` also what the signals take from the evaluation.
     #[inline]
-    fn rhs_and_contacts<S: Real>(
+    fn rhs_and_probe<S: Real>(
         &self,
         t: f64,
         y: &[S],
         inputs: &Inputs,
         dy: &mut [S],
-        mut contacts: Option<&mut [WheelContact<S>]>,
+        mut probe: Option<&mut Probe<S>>,
     ) {
         let u = self.throttle(t, inputs);
         let zero = S::zero();
@@ -1181,25 +1192,31 @@ impl System {
             dy[i] = zero;
         }
         let mut unit_work = y[V] * inputs.load_force_n;
+        let mut unit_traction = zero;
         for slot in &self.traction {
             let f = self.unit_force(slot, t, y, u, Some(dy));
             let iv = self.vehicle_speed_index(slot.vehicle);
             dy[iv] += f;
             unit_work += f * y[iv];
+            unit_traction += f;
         }
         let (mut motor, mut damping, mut contact) = (zero, zero, zero);
         let (mut input, mut motor_loss, mut converter_loss) = (zero, zero, zero);
         let (mut track_input, mut vertical, mut yaw) = (zero, zero, zero);
-        let mut wheel0 = 0;
+        let (mut wheel0, mut spring0) = (0, 0);
         for net in &self.networks {
             let iv = self.vehicle_speed_index(net.vehicle);
             let site = self.site(t, self.vehicle_front(y, net.vehicle).re(), net.vehicle, y);
             let moment = self.body_moment(net, y);
-            let wheels = contacts
-                .as_deref_mut()
-                .map(|c| &mut c[wheel0..wheel0 + net.wheels.len()]);
-            wheel0 += net.wheels.len();
-            let p = net.rhs(y, y[iv], site, moment, &inputs.motor_torque_nm, dy, wheels);
+            let (nw, ns, nm) = (net.wheels.len(), net.springs.len(), net.motors.len());
+            let seen = probe.as_deref_mut().map(|pr| NetworkProbe {
+                contacts: &mut pr.contacts[wheel0..wheel0 + nw],
+                spring_torques_nm: &mut pr.spring_torques_nm[spring0..spring0 + ns],
+                motors: &mut pr.motors[net.motor0..net.motor0 + nm],
+            });
+            wheel0 += nw;
+            spring0 += ns;
+            let p = net.rhs(y, y[iv], site, moment, &inputs.motor_torque_nm, dy, seen);
             dy[iv] += p.traction_force;
             motor += p.motor;
             damping += p.damping;
@@ -1244,19 +1261,31 @@ impl System {
         let (mut resistance, mut curve, mut gravity) = (zero, zero, zero);
         match &self.chain {
             None => {
-                let f = self.train.forces(y[X], y[V], zero);
+                let f = self.train.forces(y[X], y[V], unit_traction);
                 dy[V] = (dy[V] - f.resistance - f.curve_resistance - f.gravity)
                     * self.inverse_rigid_inertia;
+                if let Some(pr) = probe.as_deref_mut() {
+                    pr.forces = f;
+                }
                 resistance = f.resistance * y[V];
                 curve = f.curve_resistance * y[V];
                 gravity = f.gravity * y[V];
             }
             Some(c) => {
                 let mut front = y[X];
+                let mut total = TrainForces {
+                    traction: unit_traction,
+                    resistance: zero,
+                    curve_resistance: zero,
+                    gravity: zero,
+                };
                 for i in 0..nv {
                     let iv = self.vehicle_speed_index(i);
                     let v = y[iv];
                     let f = self.train.vehicle_forces(i, front, v);
+                    total.resistance += f.resistance;
+                    total.curve_resistance += f.curve_resistance;
+                    total.gravity += f.gravity;
                     let veh = &self.train.vehicles[i];
                     dy[iv] = (dy[iv] - f.resistance - f.curve_resistance - f.gravity)
                         * self.inverse_vehicle_inertia[i];
@@ -1267,6 +1296,9 @@ impl System {
                         // Strokes as values, as in vehicle_front.
                         front = front - (veh.length_m + y[c.stroke0 + i].re());
                     }
+                }
+                if let Some(pr) = probe {
+                    pr.forces = total;
                 }
             }
         }
@@ -1346,10 +1378,29 @@ impl System {
             lateral_slip: 0.0,
             load_n: 0.0,
         };
-        let wheels = self.networks.iter().map(|n| n.wheels.len()).sum();
+        let idle = MotorOutput {
+            torque_nm: 0.0,
+            input_w: 0.0,
+            motor_loss_w: 0.0,
+            converter_loss_w: 0.0,
+            stator_current_a: 0.0,
+            stator_frequency_hz: 0.0,
+            stator_voltage_v: 0.0,
+        };
+        let count = |f: fn(&Network) -> usize| self.networks.iter().map(f).sum();
         SignalBuffers {
             derivative: vec![0.0; self.len()],
-            contacts: vec![none; wheels],
+            probe: Probe {
+                contacts: vec![none; count(|n| n.wheels.len())],
+                spring_torques_nm: vec![0.0; count(|n| n.springs.len())],
+                motors: vec![idle; count(|n| n.motors.len())],
+                forces: TrainForces {
+                    traction: 0.0,
+                    resistance: 0.0,
+                    curve_resistance: 0.0,
+                    gravity: 0.0,
+                },
+            },
         }
     }
 
@@ -1364,16 +1415,17 @@ impl System {
         out: &mut [f64],
         buffers: &mut SignalBuffers,
     ) {
-        self.rhs_and_contacts(
+        self.rhs_and_probe(
             t,
             y,
             inputs,
             &mut buffers.derivative,
-            Some(&mut buffers.contacts),
+            Some(&mut buffers.probe),
         );
+        let probe = &buffers.probe;
         // Each wheel's force goes into its own column; the totals and the axle signals are
         // read from there.
-        let mut forces = self.forces_but_wheels(t, y, inputs);
+        let mut forces = probe.forces;
         let x = y[X];
         out[0] = t;
         out[1] = x;
@@ -1391,7 +1443,7 @@ impl System {
         }
         // The wheels' count over the drives (for the curving block); the vehicles' lateral
         // creep power is summed in its columns.
-        let mut wheel = 0;
+        let (mut wheel, mut spring) = (0, 0);
         for &(_, _, power) in &self.curving_columns {
             if let Some(col) = power {
                 out[col] = 0.0;
@@ -1402,8 +1454,9 @@ impl System {
                 out[k] = y[net.omega0 + i];
                 k += 1;
             }
-            for i in 0..net.springs.len() {
-                out[k] = net.spring_torque(i, y).0;
+            for _ in 0..net.springs.len() {
+                out[k] = probe.spring_torques_nm[spring];
+                spring += 1;
                 k += 1;
             }
             for i in 0..net.masses.len() {
@@ -1416,7 +1469,7 @@ impl System {
                 k += 1;
             }
             for _ in 0..net.wheels.len() {
-                let c = buffers.contacts[wheel];
+                let c = probe.contacts[wheel];
                 out[k] = c.force;
                 out[k + 1] = c.slip;
                 k += 2;
@@ -1435,7 +1488,7 @@ impl System {
                 }
             }
             for (j, pm) in net.motors.iter().enumerate() {
-                let o = net.motor_signals(j, t, y, &inputs.motor_torque_nm);
+                let o = probe.motors[net.motor0 + j];
                 out[k] = o.torque_nm;
                 out[k + 1] = o.torque_nm;
                 out[k + 2] = y[net.omega0 + pm.motor.node] * pm.motor.ratio;
@@ -1467,7 +1520,7 @@ impl System {
             for net in &self.networks {
                 for (j, pm) in net.motors.iter().enumerate() {
                     if pm.motor.supply == Some(i) {
-                        load += net.motor_signals(j, t, y, &inputs.motor_torque_nm).input_w;
+                        load += probe.motors[net.motor0 + j].input_w;
                     }
                 }
             }
