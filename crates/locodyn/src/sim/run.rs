@@ -523,6 +523,9 @@ impl Controllers {
 /// Column selection of the recorder.
 struct Recorder {
     selected: Vec<usize>,
+    /// Whether `selected` is every signal in order (no `output.signals`): then the columns
+    /// take the scratch row as it is, without an index per column.
+    every_signal: bool,
     series: TimeSeries,
     scratch: Vec<f64>,
     /// The signals' derivative evaluation and wheel contacts.
@@ -571,7 +574,10 @@ impl Recorder {
             .iter()
             .map(|_| Vec::with_capacity(capacity))
             .collect();
+        let every_signal =
+            selected.len() == all_names.len() && selected.iter().enumerate().all(|(k, &i)| k == i);
         Ok(Recorder {
+            every_signal,
             scratch: vec![0.0; all_names.len()],
             buffers,
             inputs: None,
@@ -594,8 +600,14 @@ impl Recorder {
         let nb = system.signal_count();
         system.signals(t, y, inputs, &mut self.scratch[..nb], &mut self.buffers);
         controllers.signals(&mut self.scratch[nb..]);
-        for (col, &i) in self.series.columns.iter_mut().zip(&self.selected) {
-            col.push(self.scratch[i]);
+        if self.every_signal {
+            for (col, &v) in self.series.columns.iter_mut().zip(&self.scratch) {
+                col.push(v);
+            }
+        } else {
+            for (col, &i) in self.series.columns.iter_mut().zip(&self.selected) {
+                col.push(self.scratch[i]);
+            }
         }
         &self.buffers.derivative
     }
