@@ -166,6 +166,12 @@ impl Track {
         n.checked_sub(1)
     }
 
+    /// Whether the line is level everywhere (its elevation is zero at every x).
+    #[inline]
+    pub fn is_level(&self) -> bool {
+        self.grad_sin.iter().all(|&s| s == 0.0)
+    }
+
     /// Gradient (rise over run) at x.
     #[inline]
     pub fn gradient(&self, x: f64) -> f64 {
@@ -396,6 +402,12 @@ impl CurveResistance {
             return self.w_at[a];
         }
         self.w_at[a] + Self::piece_integral(self.law, self.x[a], self.x[n], self.k[a], self.k[n], x)
+    }
+
+    /// Whether the resistance is zero everywhere: no law, or no curve on the line.
+    #[inline]
+    pub fn is_zero(&self) -> bool {
+        self.law == CurveResistanceLaw::None || self.k.iter().all(|&k| k == 0.0)
     }
 
     /// Mean specific curve resistance over [x_front − length, x_front].

@@ -158,6 +158,10 @@ pub struct PointMassTrain {
     /// The number (0-based) of each vehicle's first adhesion-limited axle, counted over the
     /// traction units front to back, for the rail condition's per-axle effects.
     first_axle: Vec<usize>,
+    /// Whether the line is level and has no curve resistance: the right-hand side skips the
+    /// elevation and curve lookups (track and law are fixed at construction).
+    level: bool,
+    without_curve_resistance: bool,
 }
 
 impl PointMassTrain {
@@ -184,6 +188,8 @@ impl PointMassTrain {
         }
         PointMassTrain {
             first_axle,
+            level: track.is_level(),
+            without_curve_resistance: curve_resistance.is_zero(),
             total_mass_kg: vehicles.iter().map(|v| v.mass_kg).sum(),
             effective_mass_kg: vehicles
                 .iter()
@@ -249,16 +255,24 @@ impl PointMassTrain {
     fn vehicle_terms<S: Real>(&self, i: usize, front: S, speed: S) -> (S, f64, S) {
         let g = self.g;
         let veh = &self.vehicles[i];
-        let rear = front - veh.length_m;
-        let gravity = (self.track.elevation(front) - self.track.elevation(rear))
-            * (veh.mass_kg * g / veh.length_m);
+        let gravity = if self.level {
+            S::zero()
+        } else {
+            let rear = front - veh.length_m;
+            (self.track.elevation(front) - self.track.elevation(rear))
+                * (veh.mass_kg * g / veh.length_m)
+        };
         let mut r = veh.resistance.force(speed, g);
         if let Some(s) = &veh.starting_resistance {
             r += s.force(speed, veh.mass_kg, g);
         }
         // The curve resistance depends on x only through the curvature, whose derivative along
         // the track is not carried into the Jacobian (it is tiny against the others).
-        let curve = self.curve_resistance.mean(front.re(), veh.length_m) * veh.mass_kg * g;
+        let curve = if self.without_curve_resistance {
+            0.0
+        } else {
+            self.curve_resistance.mean(front.re(), veh.length_m) * veh.mass_kg * g
+        };
         (r, curve, gravity)
     }
 

@@ -1207,7 +1207,11 @@ impl System {
         for net in &self.networks {
             let iv = self.vehicle_speed_index(net.vehicle);
             let site = self.site(t, self.vehicle_front(y, net.vehicle).re(), net.vehicle, y);
-            let moment = self.body_moment(net, y);
+            // Only a drive with load transfer has a moment (and the call is not inlined).
+            let moment = match net.transfer {
+                Some(_) => self.body_moment(net, y),
+                None => zero,
+            };
             let (nw, ns, nm) = (net.wheels.len(), net.springs.len(), net.motors.len());
             let seen = probe.as_deref_mut().map(|pr| NetworkProbe {
                 contacts: &mut pr.contacts[wheel0..wheel0 + nw],

@@ -379,8 +379,9 @@ impl Stepper for Ros2<'_> {
             *k2 -= 2.0 * k1;
         }
         self.lu.solve(&mut self.k2[..m]);
-        for (i, out) in y1.iter_mut().enumerate() {
-            *out = y[i] + h * (1.5 * self.k1[i] + 0.5 * self.k2[i]);
+        let stages = self.k1.iter().zip(&self.k2);
+        for ((out, &y0), (&k1, &k2)) in y1.iter_mut().zip(y).zip(stages) {
+            *out = y0 + h * (1.5 * k1 + 0.5 * k2);
         }
         Ok(())
     }
