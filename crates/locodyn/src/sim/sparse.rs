@@ -163,13 +163,36 @@ pub struct SparseLu {
     scatter: Vec<usize>,
     /// 1 / U's diagonal.
     inverse_pivot: Vec<f64>,
-    work: Vec<f64>,
+    /// The numeric factorisation as flat lists, found once from the pattern: the L entries of
+    /// every row in increasing column (each row's end in `row_eliminations_end`), and for each
+    /// the entries of U's row it takes off. No work vector is scattered and gathered per row.
+    eliminations: Vec<Elimination>,
+    row_eliminations_end: Vec<usize>,
+    fills: Vec<Fill>,
+    /// For every update of `upper`, the elimination index of its row (whose pivot divides it).
+    upper_pivot: Vec<usize>,
     /// The solve as flat lists of updates b[i] −= v b[j] in the matrix's own numbering: L's
     /// entries by column, then (after b /= U's diagonal) those of U with its rows divided by
     /// their pivots, by column from the last. One loop each, without a branch per row: the
     /// rows of a drive network are short and of every length.
     lower: Updates,
     upper: Updates,
+}
+
+/// An entry of L in the numeric factorisation: l = a_kj / u_jj at position `p` of `values`,
+/// j the column (elimination numbering), its fills up to `fills_end`.
+#[derive(Clone, Copy, Debug)]
+struct Elimination {
+    p: u32,
+    j: u32,
+    fills_end: u32,
+}
+
+/// values[target] −= l values[source]: an entry u_jc of U's row j taken off row k's entry at c.
+#[derive(Clone, Copy, Debug)]
+struct Fill {
+    target: u32,
+    source: u32,
 }
 
 /// One update of the solve, b[i] −= v b[j]: 16 bytes, read in one stream.
@@ -286,10 +309,39 @@ impl SparseLu {
                 .map(|(k, c, p)| (perm[k], perm[c], p))
                 .collect()
         };
+        let upper_pivot = upper.iter().map(|&(k, _, _)| k).collect();
         let (lower, upper) = (
             Updates::new(to_matrix(lower)),
             Updates::new(to_matrix(upper)),
         );
+        // The numeric elimination of row k: for each L entry (k, j) in increasing j, the
+        // entries (j, c) of U's row j right of its diagonal update the entry (k, c), which is in
+        // row k's pattern (the fill is).
+        let index = |k: usize| u32::try_from(k).expect("fewer than 2^32 entries");
+        let (mut eliminations, mut fills) = (Vec::new(), Vec::new());
+        let mut row_eliminations_end = Vec::with_capacity(n);
+        for k in 0..n {
+            let (s, e) = (row_start[k], row_start[k + 1]);
+            for p in s..diag[k] {
+                let j = cols[p];
+                for q in diag[j] + 1..row_start[j + 1] {
+                    let c = cols[q];
+                    let at = cols[s..e]
+                        .binary_search(&c)
+                        .expect("the fill is in the factor's pattern");
+                    fills.push(Fill {
+                        target: index(s + at),
+                        source: index(q),
+                    });
+                }
+                eliminations.push(Elimination {
+                    p: index(p),
+                    j: index(j),
+                    fills_end: index(fills.len()),
+                });
+            }
+            row_eliminations_end.push(eliminations.len());
+        }
         SparseLu {
             n,
             row_start,
@@ -298,7 +350,10 @@ impl SparseLu {
             values: vec![0.0; nnz],
             scatter,
             inverse_pivot: vec![0.0; n],
-            work: vec![0.0; n],
+            eliminations,
+            row_eliminations_end,
+            fills,
+            upper_pivot,
             lower,
             upper,
             perm,
@@ -318,26 +373,21 @@ impl SparseLu {
         for (&p, &v) in self.scatter.iter().zip(a) {
             self.values[p] = v;
         }
+        let (mut e0, mut f0) = (0, 0);
         for k in 0..self.n {
             let (s, e) = (self.row_start[k], self.row_start[k + 1]);
-            let mut scale = 0.0f64;
-            for p in s..e {
-                self.work[self.cols[p]] = self.values[p];
-                scale = scale.max(self.values[p].abs());
-            }
-            for p in s..self.diag[k] {
-                let j = self.cols[p];
-                let l = self.work[j] * self.inverse_pivot[j];
-                self.work[j] = l;
-                for q in self.diag[j] + 1..self.row_start[j + 1] {
-                    self.work[self.cols[q]] -= l * self.values[q];
+            let scale = self.values[s..e].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let e1 = self.row_eliminations_end[k];
+            for el in &self.eliminations[e0..e1] {
+                let l = self.values[el.p as usize] * self.inverse_pivot[el.j as usize];
+                self.values[el.p as usize] = l;
+                let f1 = el.fills_end as usize;
+                for f in &self.fills[f0..f1] {
+                    self.values[f.target as usize] -= l * self.values[f.source as usize];
                 }
+                f0 = f1;
             }
-            for p in s..e {
-                let c = self.cols[p];
-                self.values[p] = self.work[c];
-                self.work[c] = 0.0;
-            }
+            e0 = e1;
             let pivot = self.values[self.diag[k]];
             // Also a NaN pivot: no comparison with it holds.
             if pivot.abs().partial_cmp(&(1e-12 * scale)) != Some(std::cmp::Ordering::Greater) {
@@ -351,15 +401,11 @@ impl SparseLu {
         for (op, &p) in self.lower.ops.iter_mut().zip(&self.lower.position) {
             op.v = self.values[p];
         }
-        // U's rows divided by their pivots: the row of matrix row i is the one eliminated at
-        // the position of i in perm, whose pivot is inverse_pivot there.
-        for (k, &i) in self.perm.iter().enumerate() {
-            self.work[i] = self.inverse_pivot[k];
+        // U's rows divided by their pivots.
+        let upper = self.upper.ops.iter_mut().zip(&self.upper.position);
+        for ((op, &p), &k) in upper.zip(&self.upper_pivot) {
+            op.v = self.values[p] * self.inverse_pivot[k];
         }
-        for (op, &p) in self.upper.ops.iter_mut().zip(&self.upper.position) {
-            op.v = self.values[p] * self.work[op.i as usize];
-        }
-        self.work.fill(0.0);
         Ok(())
     }
 
@@ -490,6 +536,39 @@ mod tests {
             for i in 0..n {
                 assert!((x2[i] - 0.5 * dense[i]).abs() < 1e-12 * dense.amax());
             }
+        }
+    }
+
+    #[test]
+    fn a_factorisation_with_fill_solves_as_a_dense_lu_does() {
+        // A ring: eliminating any of its nodes joins its two neighbours, so the factor has
+        // entries the matrix has not, which the eliminations must update.
+        let n = 12;
+        let mut m = DMatrix::zeros(n, n);
+        for i in 0..n {
+            let next = (i + 1) % n;
+            m[(i, next)] = 0.3 + 0.05 * i as f64;
+            m[(next, i)] = -0.7 + 0.02 * i as f64;
+            m[(i, i)] = 3.0 + (i as f64 * 0.9).sin();
+        }
+        let entries: Vec<(usize, usize)> = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .filter(|&(i, j)| m[(i, j)] != 0.0)
+            .collect();
+        let p = Pattern::new(n, entries);
+        let values: Vec<f64> = (0..n)
+            .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)).collect::<Vec<_>>())
+            .map(|(i, j)| m[(i, j)])
+            .collect();
+        let mut lu = SparseLu::new(&p);
+        assert!(lu.factor_nnz() > p.nnz(), "the ring fills in");
+        lu.factor(&values).expect("regular");
+        let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.4).cos()).collect();
+        let mut x = rhs.clone();
+        lu.solve(&mut x);
+        let dense = m.lu().solve(&DVector::from_vec(rhs)).unwrap();
+        for i in 0..n {
+            assert!((x[i] - dense[i]).abs() < 1e-12 * dense.amax(), "{i}");
         }
     }
 
