@@ -349,6 +349,9 @@ pub struct WheelSite<'a> {
     pub curving: Option<&'a Curving>,
     pub traction_force_n: f64,
     pub g: f64,
+    /// The rail condition's factor when it is the same for every contact
+    /// ([`RailCondition::is_uniform`]), taken once for all wheels.
+    pub uniform_rail_factor: Option<f64>,
 }
 
 /// A wheel's contact at one instant.
@@ -634,20 +637,28 @@ impl Network {
     ) -> WheelContact<S> {
         let w = &self.wheels[k];
         let axle = self.axle_speed(k, y, v);
-        let xw = site.x_m - w.offset_m;
-        let curve = site.track.curve_site(xw);
-        let place = self.contact_place(k, site.rail, curve.curvature);
-        let factor = site.rail.factor(site.t, xw, place, curve.curvature);
-        let c = match site.curving {
-            Some(cv) => cv.wheel(
-                w.axle,
-                place.outer,
-                curve,
-                axle.re(),
-                site.traction_force_n,
-                site.g,
-            ),
-            None => WheelCurving::NONE,
+        // Without curving effects and with a uniform rail condition nothing depends on where
+        // the wheel is.
+        let (factor, c) = match (site.curving, site.uniform_rail_factor) {
+            (None, Some(factor)) => (factor, WheelCurving::NONE),
+            _ => {
+                let xw = site.x_m - w.offset_m;
+                let curve = site.track.curve_site(xw);
+                let place = self.contact_place(k, site.rail, curve.curvature);
+                let factor = site.rail.factor(site.t, xw, place, curve.curvature);
+                let c = match site.curving {
+                    Some(cv) => cv.wheel(
+                        w.axle,
+                        place.outer,
+                        curve,
+                        axle.re(),
+                        site.traction_force_n,
+                        site.g,
+                    ),
+                    None => WheelCurving::NONE,
+                };
+                (factor, c)
+            }
         };
         let rolling_radius_m = w.radius_m + c.radius_change_m;
         let rail_speed = axle * c.rail_speed_ratio;

@@ -175,6 +175,24 @@ impl RailCondition {
         }
     }
 
+    /// Whether the condition is the same for every contact at any place: its windows act on
+    /// every axle, and there are no zones, no cleaning effect and no flange lubrication. Its
+    /// factor is then [`RailCondition::time_factor`].
+    pub fn is_uniform(&self) -> bool {
+        self.zones.is_empty()
+            && self.windows.iter().all(|w| w.axles == Stretch::ALL_AXLES)
+            && self.cleaning_ratio == 1.0
+            && self.cleaning_ratio_in_curves == 1.0
+            && self.flange_lubrication.is_none()
+    }
+
+    /// The factor at time t of a uniform condition ([`RailCondition::is_uniform`]): the
+    /// product of its windows' levels.
+    #[inline]
+    pub fn time_factor(&self, t: f64) -> f64 {
+        self.windows.iter().map(|w| w.level(t)).product()
+    }
+
     /// The factor on the nominal friction at time t for a contact at position x on track of
     /// curvature κ.
     #[inline]
@@ -239,6 +257,69 @@ mod tests {
         assert_relative_eq!(mu(4.025), 0.325, max_relative = 1e-12);
         assert_relative_eq!(mu(4.06), 0.40);
         assert_eq!(r.time_breakpoints(), vec![2.0, 2.05, 4.0, 4.05]);
+    }
+
+    /// A uniform condition's time factor is its factor at every place, to the bit; a
+    /// per-axle window, a zone, cleaning or flange lubrication make it not uniform.
+    #[test]
+    fn a_uniform_condition_is_its_time_factor_everywhere() {
+        let drop = Stretch {
+            from: 2.0,
+            to: 4.0,
+            ramp: 0.05,
+            factor: 0.6,
+            axles: Stretch::ALL_AXLES,
+        };
+        let r = RailCondition {
+            windows: vec![
+                drop,
+                Stretch {
+                    factor: 0.9,
+                    ..drop
+                },
+            ],
+            ..RailCondition::default()
+        };
+        assert!(r.is_uniform());
+        for t in [0.0, 2.01, 2.05, 3.0, 4.02, 5.0] {
+            for (axle, role, outer, kappa) in [
+                (0, AxleRole::Leading, None, 0.0),
+                (1, AxleRole::FirstBogie, Some(true), 1.0 / 300.0),
+                (5, AxleRole::Behind, Some(false), -1.0 / 150.0),
+            ] {
+                let f = r.factor(t, 10.0 * t, place(axle, role, outer), kappa);
+                assert_eq!(r.time_factor(t).to_bits(), f.to_bits(), "t = {t}");
+            }
+        }
+        let not_uniform = [
+            RailCondition {
+                windows: vec![Stretch { axles: 1, ..drop }],
+                ..RailCondition::default()
+            },
+            RailCondition {
+                zones: vec![drop],
+                ..RailCondition::default()
+            },
+            RailCondition {
+                cleaning_ratio: 1.2,
+                ..RailCondition::default()
+            },
+            RailCondition {
+                cleaning_ratio_in_curves: 1.1,
+                ..RailCondition::default()
+            },
+            RailCondition {
+                flange_lubrication: Some(FlangeLubrication {
+                    below_radius_m: 500.0,
+                    ratio: 0.5,
+                    outer_wheel_only: true,
+                }),
+                ..RailCondition::default()
+            },
+        ];
+        for r in not_uniform {
+            assert!(!r.is_uniform(), "{r:?}");
+        }
     }
 
     const LEAD: ContactPlace = ContactPlace {

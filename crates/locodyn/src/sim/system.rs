@@ -173,6 +173,8 @@ pub struct System {
     /// cannot be non-zero (no drives, no electrical models, kept per vehicle by a chain) has
     /// none, so it costs the implicit solver nothing.
     ledger_slots: [Option<usize>; LedgerTerm::ALL.len()],
+    /// Whether the rail condition is the same for every contact ([`RailCondition::is_uniform`]).
+    uniform_rail: bool,
     /// Whether any motor draws electrical power with losses (else its input is its work).
     electrical: bool,
     /// The inertia of each vehicle's speed state [kg]: its mass and rotating mass less the
@@ -416,6 +418,7 @@ impl System {
             });
         let vertical = networks.iter().any(|n| n.vertical.is_some());
         let rigid = chain.is_none();
+        let uniform_rail = train.rail.is_uniform();
         let mut ledger_slots = [None; LedgerTerm::ALL.len()];
         for (k, term) in LedgerTerm::ALL.into_iter().enumerate() {
             let present = match term {
@@ -497,6 +500,7 @@ impl System {
             throttle: sc.driver.throttle.clone(),
             ledger_start,
             ledger_slots,
+            uniform_rail,
             electrical,
             state_names,
             nominal,
@@ -1008,6 +1012,7 @@ impl System {
             curving: self.curving.as_ref(),
             traction_force_n: self.curving_force_state(vehicle).map_or(0.0, |i| y[i].re()),
             g: self.g,
+            uniform_rail_factor: self.uniform_rail.then(|| self.train.rail.time_factor(t)),
         }
     }
 
