@@ -467,6 +467,21 @@ mod tests {
     use super::*;
     use nalgebra::{DMatrix, DVector};
 
+    /// The pattern of a dense matrix's nonzero entries and their values in the pattern's order.
+    fn pattern_of(m: &DMatrix<f64>) -> (Pattern, Vec<f64>) {
+        let n = m.nrows();
+        let entries: Vec<(usize, usize)> = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .filter(|&(i, j)| m[(i, j)] != 0.0)
+            .collect();
+        let p = Pattern::new(n, entries);
+        let values: Vec<f64> = (0..n)
+            .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)).collect::<Vec<_>>())
+            .map(|(i, j)| m[(i, j)])
+            .collect();
+        (p, values)
+    }
+
     /// A block-arrow matrix with a banded tail, as the iteration matrix of drives on a train:
     /// blocks of `b` states each coupled to state 0, then a chain.
     fn arrow(blocks: usize, b: usize, chain: usize) -> (Pattern, Vec<f64>, DMatrix<f64>) {
@@ -498,15 +513,7 @@ mod tests {
             m[(i, i)] = 4.0 + 2.0 * b as f64 + rnd();
         }
         m[(0, 0)] += 2.0 * blocks as f64;
-        let entries: Vec<(usize, usize)> = (0..n)
-            .flat_map(|i| (0..n).map(move |j| (i, j)))
-            .filter(|&(i, j)| m[(i, j)] != 0.0)
-            .collect();
-        let p = Pattern::new(n, entries);
-        let values: Vec<f64> = (0..n)
-            .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)).collect::<Vec<_>>())
-            .map(|(i, j)| m[(i, j)])
-            .collect();
+        let (p, values) = pattern_of(&m);
         (p, values, m)
     }
 
@@ -551,15 +558,7 @@ mod tests {
             m[(next, i)] = -0.7 + 0.02 * i as f64;
             m[(i, i)] = 3.0 + (i as f64 * 0.9).sin();
         }
-        let entries: Vec<(usize, usize)> = (0..n)
-            .flat_map(|i| (0..n).map(move |j| (i, j)))
-            .filter(|&(i, j)| m[(i, j)] != 0.0)
-            .collect();
-        let p = Pattern::new(n, entries);
-        let values: Vec<f64> = (0..n)
-            .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)).collect::<Vec<_>>())
-            .map(|(i, j)| m[(i, j)])
-            .collect();
+        let (p, values) = pattern_of(&m);
         let mut lu = SparseLu::new(&p);
         assert!(lu.factor_nnz() > p.nnz(), "the ring fills in");
         lu.factor(&values).expect("regular");
