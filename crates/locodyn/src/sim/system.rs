@@ -6,7 +6,9 @@
 //! ledger closes to the integration tolerance.
 
 use crate::coupler::Coupler;
-use crate::mechanics::{DcLink, Network, NetworkProbe, PlacedMotor, WheelContact, WheelSite};
+use crate::mechanics::{
+    DcLink, LoadTransfer, Network, NetworkProbe, PlacedMotor, WheelContact, WheelSite,
+};
 use crate::motor::supply::Supply;
 use crate::motor::MotorOutput;
 use crate::real::Real;
@@ -1131,12 +1133,18 @@ impl System {
 
     /// The pitch moment on the body of the vehicle carrying `net` about its centre of gravity
     /// [N m], from the links of all drives on it and its couplers ([`crate::mechanics::LoadTransfer`]);
-    /// zero without load transfer.
+    /// zero without load transfer. The check is inlined into the right-hand side, the sum
+    /// (which the compiler does not inline) only called for a drive with load transfer.
     #[inline]
     pub fn body_moment<S: Real>(&self, net: &Network, y: &[S]) -> S {
-        let Some(tr) = &net.transfer else {
-            return S::zero();
-        };
+        match &net.transfer {
+            Some(tr) => self.transferred_moment(net, tr, y),
+            None => S::zero(),
+        }
+    }
+
+    /// [`System::body_moment`] of a drive with load transfer `tr`.
+    fn transferred_moment<S: Real>(&self, net: &Network, tr: &LoadTransfer, y: &[S]) -> S {
         let i = net.vehicle;
         let v = y[self.vehicle_speed_index(i)];
         let mut m = S::zero();
@@ -1212,11 +1220,7 @@ impl System {
         for net in &self.networks {
             let iv = self.vehicle_speed_index(net.vehicle);
             let site = self.site(t, self.vehicle_front(y, net.vehicle).re(), net.vehicle, y);
-            // Only a drive with load transfer has a moment (and the call is not inlined).
-            let moment = match net.transfer {
-                Some(_) => self.body_moment(net, y),
-                None => zero,
-            };
+            let moment = self.body_moment(net, y);
             let (nw, ns, nm) = (net.wheels.len(), net.springs.len(), net.motors.len());
             let seen = probe.as_deref_mut().map(|pr| NetworkProbe {
                 contacts: &mut pr.contacts[wheel0..wheel0 + nw],
