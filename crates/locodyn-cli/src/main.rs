@@ -688,8 +688,8 @@ fn write_outputs(out: &Path, summary: &serde_json::Value, r: &RunResult) -> std:
     w.write_record(&r.series.names)?;
     let mut row: Vec<String> = vec![String::new(); r.series.names.len()];
     for i in 0..r.series.len() {
-        for (cell, col) in row.iter_mut().zip(&r.series.columns) {
-            *cell = format!("{}", col[i]);
+        for (k, cell) in row.iter_mut().enumerate() {
+            *cell = format!("{}", r.series.column_at(k)[i]);
         }
         w.write_record(&row)?;
     }

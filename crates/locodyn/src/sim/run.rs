@@ -71,25 +71,72 @@ impl std::fmt::Display for Failure {
     }
 }
 
-/// The recorded time series: one buffer per column.
+/// The recorded time series, column by column in one buffer: column i holds its samples at
+/// `values[i * room..i * room + len]`, with room for `room` samples a column. A sample is
+/// stored with one write per column, without a capacity check per column; a full buffer is
+/// laid out again with twice the room.
 #[derive(Clone, Debug, Default)]
 pub struct TimeSeries {
     pub names: Vec<String>,
-    pub columns: Vec<Vec<f64>>,
+    values: Vec<f64>,
+    room: usize,
+    len: usize,
 }
 
 impl TimeSeries {
+    /// An empty series of the named columns, with room for `capacity` samples before it grows.
+    pub fn new(names: Vec<String>, capacity: usize) -> TimeSeries {
+        let room = capacity.max(1);
+        TimeSeries {
+            // Zeroed pages come from the system untouched, as with a reserved capacity.
+            values: vec![0.0; names.len() * room],
+            names,
+            room,
+            len: 0,
+        }
+    }
+
     pub fn len(&self) -> usize {
-        self.columns.first().map_or(0, |c| c.len())
+        self.len
     }
+
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.len == 0
     }
+
+    /// The samples of column `i` (in the order of `names`).
+    pub fn column_at(&self, i: usize) -> &[f64] {
+        &self.values[i * self.room..i * self.room + self.len]
+    }
+
     pub fn column(&self, name: &str) -> Option<&[f64]> {
         self.names
             .iter()
             .position(|n| n == name)
-            .map(|i| self.columns[i].as_slice())
+            .map(|i| self.column_at(i))
+    }
+
+    /// Appends one sample: column i takes `row[i]`.
+    fn push(&mut self, row: impl Iterator<Item = f64>) {
+        if self.len == self.room {
+            self.grow();
+        }
+        let len = self.len;
+        for (column, value) in self.values.chunks_exact_mut(self.room).zip(row) {
+            column[len] = value;
+        }
+        self.len += 1;
+    }
+
+    /// Twice the room, each column's samples copied to its new place.
+    fn grow(&mut self) {
+        let room = 2 * self.room.max(1);
+        let mut values = vec![0.0; self.names.len() * room];
+        for i in 0..self.names.len() {
+            values[i * room..i * room + self.len].copy_from_slice(self.column_at(i));
+        }
+        self.values = values;
+        self.room = room;
     }
 }
 
@@ -570,10 +617,6 @@ impl Recorder {
             }
         };
         let names = selected.iter().map(|&i| all_names[i].clone()).collect();
-        let columns = selected
-            .iter()
-            .map(|_| Vec::with_capacity(capacity))
-            .collect();
         let every_signal =
             selected.len() == all_names.len() && selected.iter().enumerate().all(|(k, &i)| k == i);
         Ok(Recorder {
@@ -582,7 +625,7 @@ impl Recorder {
             buffers,
             inputs: None,
             selected,
-            series: TimeSeries { names, columns },
+            series: TimeSeries::new(names, capacity),
             interval,
             next_index: 0,
         })
@@ -600,20 +643,17 @@ impl Recorder {
         let nb = system.signal_count();
         system.signals(t, y, inputs, &mut self.scratch[..nb], &mut self.buffers);
         controllers.signals(&mut self.scratch[nb..]);
+        let scratch = &self.scratch;
         if self.every_signal {
-            for (col, &v) in self.series.columns.iter_mut().zip(&self.scratch) {
-                col.push(v);
-            }
+            self.series.push(scratch.iter().copied());
         } else {
-            for (col, &i) in self.series.columns.iter_mut().zip(&self.selected) {
-                col.push(self.scratch[i]);
-            }
+            self.series.push(self.selected.iter().map(|&i| scratch[i]));
         }
         &self.buffers.derivative
     }
 
     fn last_time(&self) -> Option<f64> {
-        self.series.columns.first().and_then(|c| c.last().copied())
+        (!self.series.is_empty()).then(|| self.series.column_at(0)[self.series.len() - 1])
     }
 }
 
@@ -1131,5 +1171,32 @@ impl Loop<'_> {
             .enumerate()
             .max_by(|a, b| (a.1 .0.abs() / a.1 .1).total_cmp(&(b.1 .0.abs() / b.1 .1)))
             .map(|(i, _)| self.system.state_names()[i].clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TimeSeries;
+
+    #[test]
+    fn a_series_keeps_its_columns_apart_when_it_grows_past_its_room() {
+        let names = ["t_s", "a", "b"].map(String::from).to_vec();
+        let mut series = TimeSeries::new(names, 2);
+        for k in 0..7 {
+            let k = k as f64;
+            series.push([k, 10.0 * k, -k].into_iter());
+        }
+        assert_eq!(series.len(), 7);
+        assert_eq!(
+            series.column("t_s").unwrap(),
+            [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+        );
+        assert_eq!(
+            series.column_at(1),
+            [0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0]
+        );
+        assert_eq!(series.column("b").unwrap()[6], -6.0);
+        assert!(series.column("c").is_none());
+        assert!(TimeSeries::default().column("t_s").is_none());
     }
 }
