@@ -7,7 +7,7 @@
 
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
-use num_dual::{Dual64, DualNum};
+use num_dual::{Dual64, DualNum, DualSVec64};
 
 /// A real number, or a real number carrying a directional derivative.
 pub trait Real:
@@ -144,6 +144,70 @@ impl Real for Dual64 {
     }
 }
 
+/// Directions of [`DualDirections`]: the Jacobian-vector products one right-hand side gives.
+pub const DIRECTIONS: usize = 4;
+
+/// A dual number with [`DIRECTIONS`] directions at once (num-dual's `DualSVec64`): one
+/// right-hand side gives as many Jacobian-vector products, so the linearly implicit driver
+/// renews a Jacobian of c colours in ⌈c / 4⌉ evaluations instead of c. The models' per-call
+/// work (their dispatch, loops and bookkeeping) is then shared by the directions. A direction
+/// left at none (num-dual's `Derivative` of `None`) costs no arithmetic, as for a constant.
+pub type DualDirections = DualSVec64<DIRECTIONS>;
+
+impl<const N: usize> Real for DualSVec64<N> {
+    #[inline]
+    fn re(self) -> f64 {
+        self.re
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        DualNum::sqrt(&self)
+    }
+    #[inline]
+    fn exp(self) -> Self {
+        DualNum::exp(&self)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        DualNum::ln(&self)
+    }
+    #[inline]
+    fn atan(self) -> Self {
+        DualNum::atan(&self)
+    }
+    #[inline]
+    fn tanh(self) -> Self {
+        // As for Dual64: from the real part's tanh, finite for large arguments.
+        let t = self.re.tanh();
+        DualSVec64::new(t, self.eps * (1.0 - t * t))
+    }
+    #[inline]
+    fn logistic(self) -> Self {
+        let l = Real::logistic(self.re);
+        DualSVec64::new(l, self.eps * (l * (1.0 - l)))
+    }
+    #[inline]
+    fn abs(self) -> Self {
+        if self.re < 0.0 {
+            -self
+        } else {
+            self
+        }
+    }
+    #[inline]
+    fn sin(self) -> Self {
+        DualNum::sin(&self)
+    }
+    #[inline]
+    fn cos(self) -> Self {
+        DualNum::cos(&self)
+    }
+    #[inline]
+    fn powi(self, n: i32) -> Self {
+        DualNum::powi(&self, n)
+    }
+}
+
 #[inline]
 fn num_traits_abs(x: Dual64) -> Dual64 {
     if x.re < 0.0 {
@@ -200,6 +264,32 @@ mod tests {
         assert_eq!(t.eps, 0.0);
         let t = Real::tanh(Dual64::new(-1e6, 1.0));
         assert_eq!((t.re, t.eps), (-1.0, 0.0));
+    }
+
+    /// Each direction of the multi-direction dual is the Dual64 derivative along it, to the
+    /// bit, through every function of the trait (and a direction left at none is zero).
+    #[test]
+    fn each_direction_is_the_single_dual_one() {
+        let g = |x: DualDirections, y: DualDirections| {
+            f(x) * y + (x * y).sin().abs() - y.cos().powi(3) + (x - y * 2.0).tanh()
+        };
+        let (x0, y0) = (0.7, -0.3);
+        let seeded = |re: f64, i: usize| DualDirections::from(re).derivative(i);
+        let both = g(seeded(x0, 0), seeded(y0, 1));
+        let gx = |x: Dual64, y: Dual64| {
+            f(x) * y + (x * y).sin().abs() - y.cos().powi(3) + (x - y * 2.0).tanh()
+        };
+        let along_x = gx(Dual64::new(x0, 1.0), Dual64::from(y0));
+        let along_y = gx(Dual64::from(x0), Dual64::new(y0, 1.0));
+        let eps = both.eps.0.expect("a derivative");
+        assert_eq!(both.re, along_x.re);
+        assert_eq!(eps[0], along_x.eps);
+        assert_eq!(eps[1], along_y.eps);
+        assert_eq!((eps[2], eps[3]), (0.0, 0.0));
+        assert!(g(DualDirections::from(x0), DualDirections::from(y0))
+            .eps
+            .0
+            .is_none());
     }
 
     #[test]

@@ -17,9 +17,10 @@
 //! [0.25, 4] and z → −∞; docs/kernel.md).
 //!
 //! The Jacobian over the dynamic states is evaluated exactly by forward-mode duals, one
-//! right-hand side per colour of its columns; its pattern is the union over the system's
-//! probe states, found once. Each step costs two right-hand sides and two sparse triangular
-//! solves; a new Jacobian one dual right-hand side per colour and a factorisation.
+//! direction per colour of its columns and four directions a right-hand side
+//! ([`crate::real::DualDirections`]); its pattern is the union over the system's probe states,
+//! found once. Each step costs two right-hand sides and two sparse triangular solves; a new
+//! Jacobian one dual right-hand side per four colours and a factorisation.
 
 use std::cell::Cell;
 
@@ -27,6 +28,7 @@ use num_dual::Dual64;
 
 use super::fixed::Stepper;
 use super::{Loop, Setup};
+use crate::real::{DualDirections, Real, DIRECTIONS};
 use crate::sim::sparse::{Pattern, SparseLu};
 
 /// Every how many renewals the whole Jacobian is evaluated and its constant entries checked
@@ -70,29 +72,40 @@ fn differs(a: f64, b: f64) -> bool {
 }
 
 /// The dual state at y, without a direction.
-fn seed(yd: &mut [Dual64], y: &[f64]) {
+fn seed<D: Real>(yd: &mut [D], y: &[f64]) {
     for (d, &v) in yd.iter_mut().zip(y) {
-        *d = Dual64::from(v);
+        *d = D::from(v);
     }
 }
 
-/// f at the dual state yd (seeded) with a unit direction in each of `columns`: dd's dual parts
-/// are the sum of those columns of the Jacobian.
-fn along_columns(
+/// f at the dual state yd (seeded at y) with the columns of colour b of `batch` along
+/// direction b (at most [`DIRECTIONS`] colours): direction b of dd is the sum of those columns
+/// of the Jacobian.
+fn along_colours<'c>(
     lp: &Loop,
     t: f64,
     inputs: &crate::sim::Inputs,
-    columns: &[usize],
-    yd: &mut [Dual64],
-    dd: &mut [Dual64],
+    y: &[f64],
+    batch: impl Iterator<Item = &'c [usize]> + Clone,
+    yd: &mut [DualDirections],
+    dd: &mut [DualDirections],
 ) {
-    for &j in columns {
-        yd[j].eps = 1.0;
+    for (b, columns) in batch.clone().enumerate() {
+        for &j in columns {
+            yd[j] = DualDirections::from(y[j]).derivative(b);
+        }
     }
     lp.system.rhs(t, yd, inputs, dd);
-    for &j in columns {
-        yd[j].eps = 0.0;
+    for columns in batch {
+        for &j in columns {
+            yd[j] = DualDirections::from(y[j]);
+        }
     }
+}
+
+/// Direction b of a multi-direction dual (zero where it has none).
+fn direction(d: &DualDirections, b: usize) -> f64 {
+    d.eps.0.as_ref().map_or(0.0, |v| v[b])
 }
 
 /// The columns of every colour of a colouring.
@@ -110,15 +123,23 @@ impl ColouredJacobian {
     /// The pattern of ∂f/∂y over the states 0..m (the dynamic states) at the probe states, by
     /// NaN directions: an entry is in the pattern if a NaN in its column reaches its row. An
     /// entry varies if it differs between the probe states by more than rounding.
-    fn new(lp: &Loop, probes: &[Vec<f64>], m: usize, yd: &mut [Dual64], dd: &mut [Dual64]) -> Self {
+    fn new(
+        lp: &Loop,
+        probes: &[Vec<f64>],
+        m: usize,
+        yd: &mut [DualDirections],
+        dd: &mut [DualDirections],
+    ) -> Self {
         let mut entries = Vec::new();
         {
+            let n = lp.system.len();
+            let (mut yd, mut dd) = (vec![Dual64::from(0.0); n], vec![Dual64::from(0.0); n]);
             let inputs = lp.inputs.borrow();
             for j in 0..m {
                 for p in probes {
-                    seed(yd, p);
+                    seed(&mut yd, p);
                     yd[j].eps = f64::NAN;
-                    lp.system.rhs(0.0, yd, &inputs, dd);
+                    lp.system.rhs(0.0, &yd, &inputs, &mut dd);
                     entries.extend((0..m).filter(|&i| dd[i].eps.is_nan()).map(|i| (i, j)));
                 }
             }
@@ -191,14 +212,14 @@ impl ColouredJacobian {
     /// Evaluates the whole Jacobian at (t, y), as a check of the entries taken for constant:
     /// one that has changed (it depends on an input or a regime the probe states did not
     /// reach, such as a motor's command) is marked varying from now on and the renewal
-    /// planned again. Returns the number of dual right-hand sides.
+    /// planned again. Returns the number of Jacobian-vector products (colours).
     fn evaluate_and_check(
         &mut self,
         lp: &Loop,
         t: f64,
         y: &[f64],
-        yd: &mut [Dual64],
-        dd: &mut [Dual64],
+        yd: &mut [DualDirections],
+        dd: &mut [DualDirections],
     ) -> u64 {
         self.previous.copy_from_slice(&self.values);
         let evaluations = self.evaluate(lp, t, y, yd, dd);
@@ -215,36 +236,51 @@ impl ColouredJacobian {
         evaluations
     }
 
-    /// Evaluates the whole Jacobian at (t, y); returns the number of dual right-hand sides.
+    /// Evaluates the whole Jacobian at (t, y), [`DIRECTIONS`] colours a dual right-hand side;
+    /// returns the number of Jacobian-vector products (colours).
     fn evaluate(
         &mut self,
         lp: &Loop,
         t: f64,
         y: &[f64],
-        yd: &mut [Dual64],
-        dd: &mut [Dual64],
+        yd: &mut [DualDirections],
+        dd: &mut [DualDirections],
     ) -> u64 {
         let inputs = lp.inputs.borrow();
         seed(yd, y);
-        for cols in &self.colours {
-            along_columns(lp, t, &inputs, cols, yd, dd);
-            for &j in cols {
-                for &(i, p) in &self.columns[j] {
-                    self.values[p] = dd[i].eps;
+        for batch in self.colours.chunks(DIRECTIONS) {
+            let columns = batch.iter().map(|c| c.as_slice());
+            along_colours(lp, t, &inputs, y, columns, yd, dd);
+            for (b, cols) in batch.iter().enumerate() {
+                for &j in cols {
+                    for &(i, p) in &self.columns[j] {
+                        self.values[p] = direction(&dd[i], b);
+                    }
                 }
             }
         }
         self.colours.len() as u64
     }
 
-    /// Evaluates the varying entries at (t, y); returns the number of dual right-hand sides.
-    fn renew(&mut self, lp: &Loop, t: f64, y: &[f64], yd: &mut [Dual64], dd: &mut [Dual64]) -> u64 {
+    /// Evaluates the varying entries at (t, y), [`DIRECTIONS`] colours a dual right-hand side;
+    /// returns the number of Jacobian-vector products (colours).
+    fn renew(
+        &mut self,
+        lp: &Loop,
+        t: f64,
+        y: &[f64],
+        yd: &mut [DualDirections],
+        dd: &mut [DualDirections],
+    ) -> u64 {
         let inputs = lp.inputs.borrow();
         seed(yd, y);
-        for colour in &self.renewal {
-            along_columns(lp, t, &inputs, &colour.columns, yd, dd);
-            for &(i, p, known) in &colour.entries {
-                self.values[p] = dd[i].eps - known;
+        for batch in self.renewal.chunks(DIRECTIONS) {
+            let columns = batch.iter().map(|c| c.columns.as_slice());
+            along_colours(lp, t, &inputs, y, columns, yd, dd);
+            for (b, colour) in batch.iter().enumerate() {
+                for &(i, p, known) in &colour.entries {
+                    self.values[p] = direction(&dd[i], b) - known;
+                }
             }
         }
         self.renewal.len() as u64
@@ -271,8 +307,8 @@ pub(super) struct Ros2<'a> {
     /// Jacobian evaluations so far.
     renewals: u64,
     dual_evaluations: &'a Cell<u64>,
-    yd: Vec<Dual64>,
-    dd: Vec<Dual64>,
+    yd: Vec<DualDirections>,
+    dd: Vec<DualDirections>,
     k1: Vec<f64>,
     k2: Vec<f64>,
     stage: Vec<f64>,
@@ -283,8 +319,8 @@ impl<'a> Ros2<'a> {
     pub(super) fn new(lp: &Loop, setup: &Setup<'a>, gamma: f64) -> Ros2<'a> {
         let n = lp.system.len();
         let m = lp.system.first_ledger_state();
-        let mut yd = vec![Dual64::from(0.0); n];
-        let mut dd = vec![Dual64::from(0.0); n];
+        let mut yd = vec![DualDirections::from(0.0); n];
+        let mut dd = vec![DualDirections::from(0.0); n];
         let probes = lp.system.sparsity_probe_states(setup.y0);
         let jacobian = ColouredJacobian::new(lp, &probes, m, &mut yd, &mut dd);
         setup
