@@ -52,7 +52,7 @@ impl Curve {
 }
 
 /// The line as the models see it.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Track {
     grad_from: Vec<f64>,
     grad_sin: Vec<f64>,
@@ -67,6 +67,27 @@ pub struct Track {
     cant: Vec<f64>,
     /// The rails' vertical irregularity, if the scenario generates one.
     pub profile: Option<crate::vertical::RailProfile>,
+    /// Whether every gradient is zero, fixed where the line is built (its sections cannot
+    /// change afterwards).
+    level: bool,
+}
+
+impl Default for Track {
+    /// A level, straight line.
+    fn default() -> Self {
+        Track {
+            grad_from: Vec::new(),
+            grad_sin: Vec::new(),
+            grad_value: Vec::new(),
+            elev_at: Vec::new(),
+            elev_int_at: Vec::new(),
+            curv_x: Vec::new(),
+            curv_k: Vec::new(),
+            cant: Vec::new(),
+            profile: None,
+            level: true,
+        }
+    }
 }
 
 /// Why a track description cannot be used.
@@ -156,6 +177,7 @@ impl Track {
                 t.cant.push(cant);
             }
         }
+        t.level = t.grad_sin.iter().all(|&s| s == 0.0);
         Ok(t)
     }
 
@@ -169,7 +191,7 @@ impl Track {
     /// Whether the line is level everywhere (its elevation is zero at every x).
     #[inline]
     pub fn is_level(&self) -> bool {
-        self.grad_sin.iter().all(|&s| s == 0.0)
+        self.level
     }
 
     /// Gradient (rise over run) at x.
@@ -356,6 +378,8 @@ pub struct CurveResistance {
     k: Vec<f64>,
     /// W at each breakpoint.
     w_at: Vec<f64>,
+    /// Whether w is zero everywhere, fixed at construction.
+    zero: bool,
 }
 
 impl CurveResistance {
@@ -370,7 +394,14 @@ impl CurveResistance {
             }
             w_at.push(w);
         }
-        CurveResistance { law, x, k, w_at }
+        let zero = law == CurveResistanceLaw::None || k.iter().all(|&k| k == 0.0);
+        CurveResistance {
+            law,
+            x,
+            k,
+            w_at,
+            zero,
+        }
     }
 
     pub fn law(&self) -> CurveResistanceLaw {
@@ -407,7 +438,7 @@ impl CurveResistance {
     /// Whether the resistance is zero everywhere: no law, or no curve on the line.
     #[inline]
     pub fn is_zero(&self) -> bool {
-        self.law == CurveResistanceLaw::None || self.k.iter().all(|&k| k == 0.0)
+        self.zero
     }
 
     /// Mean specific curve resistance over [x_front − length, x_front].
@@ -495,6 +526,26 @@ mod tests {
         .unwrap();
         let c = CurveResistance::new(&t, law);
         (t, c)
+    }
+
+    /// The flags the train's right-hand side skips its lookups by, fixed where track and law
+    /// are built: a line is level when every section's gradient is zero (however many there
+    /// are), and a curve resistance zero without a law or without a curve.
+    #[test]
+    fn level_and_zero_are_known_from_construction() {
+        assert!(Track::level().is_level());
+        assert!(Track::default().is_level());
+        assert!(!grade_step().is_level());
+        let flat = [0.0, 500.0].map(|from_m| GradientSection {
+            from_m,
+            gradient: 0.0,
+        });
+        assert!(Track::new(&flat, &[]).unwrap().is_level());
+        let (curved, roeckl) = one_curve(CurveResistanceLaw::Roeckl);
+        assert!(curved.is_level());
+        assert!(!roeckl.is_zero());
+        assert!(one_curve(CurveResistanceLaw::None).1.is_zero());
+        assert!(CurveResistance::new(&grade_step(), CurveResistanceLaw::Roeckl).is_zero());
     }
 
     #[test]

@@ -158,10 +158,6 @@ pub struct PointMassTrain {
     /// The number (0-based) of each vehicle's first adhesion-limited axle, counted over the
     /// traction units front to back, for the rail condition's per-axle effects.
     first_axle: Vec<usize>,
-    /// Whether the line is level and has no curve resistance: the right-hand side skips the
-    /// elevation and curve lookups (track and law are fixed at construction).
-    level: bool,
-    without_curve_resistance: bool,
 }
 
 impl PointMassTrain {
@@ -188,8 +184,6 @@ impl PointMassTrain {
         }
         PointMassTrain {
             first_axle,
-            level: track.is_level(),
-            without_curve_resistance: curve_resistance.is_zero(),
             total_mass_kg: vehicles.iter().map(|v| v.mass_kg).sum(),
             effective_mass_kg: vehicles
                 .iter()
@@ -255,7 +249,8 @@ impl PointMassTrain {
     fn vehicle_terms<S: Real>(&self, i: usize, front: S, speed: S) -> (S, f64, S) {
         let g = self.g;
         let veh = &self.vehicles[i];
-        let gravity = if self.level {
+        // A level line and no curve resistance skip the elevation and curve lookups.
+        let gravity = if self.track.is_level() {
             S::zero()
         } else {
             let rear = front - veh.length_m;
@@ -268,7 +263,7 @@ impl PointMassTrain {
         }
         // The curve resistance depends on x only through the curvature, whose derivative along
         // the track is not carried into the Jacobian (it is tiny against the others).
-        let curve = if self.without_curve_resistance {
+        let curve = if self.curve_resistance.is_zero() {
             0.0
         } else {
             self.curve_resistance.mean(front.re(), veh.length_m) * veh.mass_kg * g

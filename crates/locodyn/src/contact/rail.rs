@@ -190,19 +190,24 @@ impl RailCondition {
     /// product of its windows' levels.
     #[inline]
     pub fn time_factor(&self, t: f64) -> f64 {
-        self.windows.iter().map(|w| w.level(t)).product()
+        self.window_levels(t, |_| true)
+    }
+
+    /// The product of the levels at time t of the windows that `acts` selects.
+    #[inline]
+    fn window_levels(&self, t: f64, acts: impl Fn(&Stretch) -> bool) -> f64 {
+        self.windows
+            .iter()
+            .filter(|w| acts(w))
+            .map(|w| w.level(t))
+            .product()
     }
 
     /// The factor on the nominal friction at time t for a contact at position x on track of
     /// curvature κ.
     #[inline]
     pub fn factor(&self, t: f64, x: f64, place: ContactPlace, curvature: f64) -> f64 {
-        let mut f = 1.0;
-        for w in &self.windows {
-            if w.acts_on(place.axle) {
-                f *= w.level(t);
-            }
-        }
+        let mut f = self.window_levels(t, |w| w.acts_on(place.axle));
         for z in &self.zones {
             if z.acts_on(place.axle) {
                 f *= z.level(x);

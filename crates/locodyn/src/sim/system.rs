@@ -175,7 +175,10 @@ pub struct System {
     /// cannot be non-zero (no drives, no electrical models, kept per vehicle by a chain) has
     /// none, so it costs the implicit solver nothing.
     ledger_slots: [Option<usize>; LedgerTerm::ALL.len()],
-    /// Whether the rail condition is the same for every contact ([`RailCondition::is_uniform`]).
+    /// Whether the rail condition is the same for every contact ([`RailCondition::is_uniform`]),
+    /// taken from `train.rail` here: its fields are plain public data that nothing changes
+    /// after construction, and asking it at every right-hand side cost SD1's loop 86
+    /// instructions a step.
     uniform_rail: bool,
     /// Whether any motor draws electrical power with losses (else its input is its work).
     electrical: bool,
