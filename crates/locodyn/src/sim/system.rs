@@ -1484,6 +1484,7 @@ impl System {
                 out[k] = net.link_force(i, y, v).0;
                 k += 1;
             }
+            let loads_vary = Self::loads_vary(net);
             for _ in 0..net.wheels.len() {
                 let c = probe.contacts[wheel];
                 out[k] = c.force;
@@ -1498,7 +1499,7 @@ impl System {
                     }
                 }
                 wheel += 1;
-                if Self::loads_vary(net) {
+                if loads_vary {
                     out[k] = c.load_n;
                     k += 1;
                 }
