@@ -149,6 +149,8 @@ impl Loop<'_> {
             dense: vec![0.0; n],
         };
         let tol = |t: f64| 1e-9 * t.abs().max(1.0);
+        // Without a stop on distance or speed the event functions are constants: not asked.
+        let stop_events = setup.sc.stop.distance_m.is_some() || setup.sc.stop.speed_mps.is_some();
         let (mut t, mut bp_index, mut steps, mut restarts) = (0.0, 0, 0usize, 0usize);
         let mut last_progress = Instant::now();
         let stop = 'outer: loop {
@@ -203,8 +205,13 @@ impl Loop<'_> {
                     break 'outer StopReason::Failure(f);
                 }
                 // A stop event inside the step: bisection on the interpolant.
-                let (g0, g1) = (self.events(setup, &y), self.events(setup, &st.y1));
-                if let Some(k) = (0..2).find(|&k| g0[k] > 0.0 && g1[k] <= 0.0) {
+                let crossed = if stop_events {
+                    let (g0, g1) = (self.events(setup, &y), self.events(setup, &st.y1));
+                    (0..2).find(|&k| g0[k] > 0.0 && g1[k] <= 0.0)
+                } else {
+                    None
+                };
+                if let Some(k) = crossed {
                     self.eval(t1, &st.y1, &mut st.f1);
                     let (mut a, mut b) = (0.0, 1.0);
                     for _ in 0..60 {
