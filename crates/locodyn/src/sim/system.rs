@@ -55,6 +55,42 @@ pub enum LedgerTerm {
     CurvingYawWork,
 }
 
+/// Which groups of ledger terms a system has ([`LedgerGroups::holds`]).
+#[derive(Clone, Copy, Debug)]
+struct LedgerGroups {
+    /// A rigid train: resistance, curve and gravity terms (a chain keeps them per vehicle).
+    rigid: bool,
+    /// Drives: motor work, damper and contact dissipation.
+    drives: bool,
+    /// Motors with losses or DC links: electrical input, motor and converter losses.
+    electrical: bool,
+    /// Vertical wheel-track models: track input and the absorbed work.
+    vertical: bool,
+    /// Curving with wheel speed differences: the creep forces' work on the yaw.
+    curving_yaw: bool,
+}
+
+impl LedgerGroups {
+    /// Whether the system has a state for `term`.
+    fn holds(&self, term: LedgerTerm) -> bool {
+        match term {
+            LedgerTerm::TractionWork => true,
+            LedgerTerm::ResistanceDissipation
+            | LedgerTerm::CurveDissipation
+            | LedgerTerm::GravityWork => self.rigid,
+            LedgerTerm::MotorWork
+            | LedgerTerm::DamperDissipation
+            | LedgerTerm::ContactDissipation => self.drives,
+            LedgerTerm::ElectricalInput | LedgerTerm::MotorLoss | LedgerTerm::ConverterLoss => {
+                self.electrical
+            }
+            LedgerTerm::CouplerWork => false,
+            LedgerTerm::TrackInputWork | LedgerTerm::VerticalAbsorbed => self.vertical,
+            LedgerTerm::CurvingYawWork => self.curving_yaw,
+        }
+    }
+}
+
 impl LedgerTerm {
     pub const ALL: [LedgerTerm; 14] = [
         LedgerTerm::TractionWork,
@@ -175,6 +211,9 @@ pub struct System {
     /// cannot be non-zero (no drives, no electrical models, kept per vehicle by a chain) has
     /// none, so it costs the implicit solver nothing.
     ledger_slots: [Option<usize>; LedgerTerm::ALL.len()],
+    /// The groups of ledger terms the system has, whose states follow each other from
+    /// `ledger_start` in the order of [`LedgerTerm::ALL`].
+    ledger_groups: LedgerGroups,
     /// Whether the rail condition is the same for every contact ([`RailCondition::is_uniform`]),
     /// taken from `train.rail` here: its fields are plain public data that nothing changes
     /// after construction, and asking it at every right-hand side cost SD1's loop 86
@@ -422,32 +461,21 @@ impl System {
                     .any(|m| !matches!(m.motor.model, crate::motor::MotorModel::Ideal))
             });
         let vertical = networks.iter().any(|n| n.vertical.is_some());
-        let rigid = chain.is_none();
         let uniform_rail = train.rail.is_uniform();
+        let ledger_groups = LedgerGroups {
+            rigid: chain.is_none(),
+            drives: has_drives,
+            electrical,
+            vertical,
+            curving_yaw: has_drives
+                && sc
+                    .curving
+                    .as_ref()
+                    .is_some_and(|c| c.wheel_speed_difference),
+        };
         let mut ledger_slots = [None; LedgerTerm::ALL.len()];
         for (k, term) in LedgerTerm::ALL.into_iter().enumerate() {
-            let present = match term {
-                LedgerTerm::TractionWork => true,
-                LedgerTerm::ResistanceDissipation
-                | LedgerTerm::CurveDissipation
-                | LedgerTerm::GravityWork => rigid,
-                LedgerTerm::MotorWork
-                | LedgerTerm::DamperDissipation
-                | LedgerTerm::ContactDissipation => has_drives,
-                LedgerTerm::ElectricalInput | LedgerTerm::MotorLoss | LedgerTerm::ConverterLoss => {
-                    electrical
-                }
-                LedgerTerm::CouplerWork => false,
-                LedgerTerm::TrackInputWork | LedgerTerm::VerticalAbsorbed => vertical,
-                LedgerTerm::CurvingYawWork => {
-                    has_drives
-                        && sc
-                            .curving
-                            .as_ref()
-                            .is_some_and(|c| c.wheel_speed_difference)
-                }
-            };
-            if present {
+            if ledger_groups.holds(term) {
                 ledger_slots[k] = Some(state_names.len());
                 state_names.push(term.key().to_string());
                 nominal.push(energy_scale);
@@ -505,6 +533,7 @@ impl System {
             throttle: sc.driver.throttle.clone(),
             ledger_start,
             ledger_slots,
+            ledger_groups,
             uniform_rail,
             electrical,
             state_names,
@@ -1322,26 +1351,29 @@ impl System {
         // The wheels' work on the train is internal to the ledger: motor work minus the
         // drives' dissipation reaches the train through them. A chain keeps its resistance,
         // curve, gravity and coupler terms per vehicle and coupler (above).
-        let values = [
-            unit_work,
-            resistance,
-            curve,
-            -gravity,
-            motor,
-            damping,
-            contact,
-            input,
-            motor_loss,
-            converter_loss,
-            zero,
-            track_input,
-            vertical,
-            yaw,
-        ];
-        for (slot, value) in self.ledger_slots.iter().zip(values) {
-            if let Some(i) = slot {
-                dy[*i] = value;
-            }
+        // The ledger's terms, group by group in the order of LedgerTerm::ALL (no coupler term
+        // here: a chain keeps its own above).
+        let groups = &self.ledger_groups;
+        let mut at = self.ledger_start;
+        let mut put = |terms: &[S]| {
+            dy[at..at + terms.len()].copy_from_slice(terms);
+            at += terms.len();
+        };
+        put(&[unit_work]);
+        if groups.rigid {
+            put(&[resistance, curve, -gravity]);
+        }
+        if groups.drives {
+            put(&[motor, damping, contact]);
+        }
+        if groups.electrical {
+            put(&[input, motor_loss, converter_loss]);
+        }
+        if groups.vertical {
+            put(&[track_input, vertical]);
+        }
+        if groups.curving_yaw {
+            put(&[yaw]);
         }
     }
 
