@@ -577,8 +577,6 @@ struct Recorder {
     scratch: Vec<f64>,
     /// The signals' derivative evaluation and wheel contacts.
     buffers: SignalBuffers,
-    /// The controllers' held inputs at the sample (reused: no allocation per sample).
-    inputs: Option<Inputs>,
     interval: f64,
     next_index: u64,
 }
@@ -623,7 +621,6 @@ impl Recorder {
             every_signal,
             scratch: vec![0.0; all_names.len()],
             buffers,
-            inputs: None,
             selected,
             series: TimeSeries::new(names, capacity),
             interval,
@@ -635,11 +632,17 @@ impl Recorder {
         self.next_index as f64 * self.interval
     }
 
-    /// Records the signals at (t, y) with the controllers' held inputs and returns the
-    /// derivative f(t, y) they were taken from.
-    fn push(&mut self, system: &System, controllers: &Controllers, t: f64, y: &[f64]) -> &[f64] {
-        let inputs = self.inputs.get_or_insert_with(|| controllers.inputs());
-        controllers.update_inputs(inputs);
+    /// Records the signals at (t, y) with the controllers' held inputs (the loop's: the
+    /// drivers update them after every sample) and returns the derivative f(t, y) they were
+    /// taken from.
+    fn push(
+        &mut self,
+        system: &System,
+        controllers: &Controllers,
+        inputs: &Inputs,
+        t: f64,
+        y: &[f64],
+    ) -> &[f64] {
         let nb = system.signal_count();
         system.signals(t, y, inputs, &mut self.scratch[..nb], &mut self.buffers);
         controllers.signals(&mut self.scratch[nb..]);
@@ -951,6 +954,17 @@ struct Loop<'a> {
 }
 
 impl Loop<'_> {
+    /// Records a sample at (t, y) with the loop's held inputs; returns the derivative it took.
+    fn record<'r>(
+        &self,
+        rec: &'r mut Recorder,
+        controllers: &Controllers,
+        t: f64,
+        y: &[f64],
+    ) -> &'r [f64] {
+        rec.push(self.system, controllers, &self.inputs.borrow(), t, y)
+    }
+
     fn drive<'p, Eqn, S>(
         &self,
         solver: &mut S,
@@ -978,7 +992,7 @@ impl Loop<'_> {
 
         // The sample at t = 0, after the controllers' first update.
         read_state(solver.state().y, &mut buf, &mut y_buf);
-        rec.push(self.system, controllers, 0.0, &y_buf);
+        self.record(rec, controllers, 0.0, &y_buf);
         rec.next_index = 1;
 
         let stop = 'outer: loop {
@@ -1077,7 +1091,7 @@ impl Loop<'_> {
             }
             restarts += 1;
             if (rec.next_time() - t).abs() <= tol(t) {
-                rec.push(self.system, controllers, t, &y_buf);
+                self.record(rec, controllers, t, &y_buf);
                 rec.next_index += 1;
             }
         };
@@ -1100,7 +1114,7 @@ impl Loop<'_> {
             .is_none_or(|lt| lt < final_time - tol(final_time))
             && final_state.iter().all(|v| v.is_finite())
         {
-            rec.push(self.system, controllers, final_time, &final_state);
+            self.record(rec, controllers, final_time, &final_state);
         }
         let st = solver.get_statistics();
         Outcome {
@@ -1143,7 +1157,7 @@ impl Loop<'_> {
                     host.copy_from_slice(x);
                 }
             });
-            rec.push(self.system, controllers, tr, host);
+            self.record(rec, controllers, tr, host);
             rec.next_index += 1;
         }
     }

@@ -185,9 +185,7 @@ impl Loop<'_> {
                 // A grid point at the step's start (after the controllers' update at a
                 // sample) is recorded with the derivative the step begins with.
                 if (rec.next_time() - t0).abs() <= tol(t0) {
-                    st.f0
-                        .copy_from_slice(rec.push(self.system, controllers, t0, &y));
-                    debug_assert_eq!(rec.inputs.as_ref(), Some(&*self.inputs.borrow()));
+                    st.f0.copy_from_slice(self.record(rec, controllers, t0, &y));
                     rec.next_index += 1;
                     self.rhs_count.set(self.rhs_count.get() + 1);
                 } else {
@@ -242,7 +240,7 @@ impl Loop<'_> {
                     while rec.next_time() <= limit {
                         let tr = rec.next_time();
                         hermite(&y, &st.f0, &st.y1, &st.f1, h, (tr - t0) / h, &mut st.dense);
-                        rec.push(self.system, controllers, tr, &st.dense);
+                        self.record(rec, controllers, tr, &st.dense);
                         rec.next_index += 1;
                     }
                 }
@@ -271,7 +269,7 @@ impl Loop<'_> {
             .is_none_or(|lt| lt < final_time - tol(final_time))
             && y.iter().all(|v| v.is_finite())
         {
-            rec.push(self.system, controllers, final_time, &y);
+            self.record(rec, controllers, final_time, &y);
         }
         Outcome {
             stop,
@@ -304,7 +302,7 @@ impl Loop<'_> {
         while rec.next_time() <= t_end {
             let tr = rec.next_time();
             hermite(y0, &st.f0, &st.y1, &st.f1, h, (tr - t0) / h, &mut st.dense);
-            rec.push(self.system, controllers, tr, &st.dense);
+            self.record(rec, controllers, tr, &st.dense);
             rec.next_index += 1;
         }
     }
