@@ -94,55 +94,68 @@ impl Real for f64 {
     }
 }
 
-impl Real for Dual64 {
-    #[inline]
-    fn re(self) -> f64 {
-        self.re
-    }
-    #[inline]
-    fn sqrt(self) -> Self {
-        DualNum::sqrt(&self)
-    }
-    #[inline]
-    fn exp(self) -> Self {
-        DualNum::exp(&self)
-    }
-    #[inline]
-    fn ln(self) -> Self {
-        DualNum::ln(&self)
-    }
-    #[inline]
-    fn atan(self) -> Self {
-        DualNum::atan(&self)
-    }
-    #[inline]
-    fn tanh(self) -> Self {
-        // num-dual forms tanh from exponentials, which overflow to NaN for |x| > 354.
-        let t = self.re.tanh();
-        Dual64::new(t, self.eps * (1.0 - t * t))
-    }
-    #[inline]
-    fn logistic(self) -> Self {
-        let l = Real::logistic(self.re);
-        Dual64::new(l, self.eps * (l * (1.0 - l)))
-    }
-    #[inline]
-    fn abs(self) -> Self {
-        num_traits_abs(self)
-    }
-    #[inline]
-    fn sin(self) -> Self {
-        DualNum::sin(&self)
-    }
-    #[inline]
-    fn cos(self) -> Self {
-        DualNum::cos(&self)
-    }
-    #[inline]
-    fn powi(self, n: i32) -> Self {
-        DualNum::powi(&self, n)
-    }
+/// [`Real`] for num-dual's forward-mode duals (one direction, [`Dual64`], or several,
+/// [`DualDirections`]): the elementary functions are num-dual's, tanh and the logistic are
+/// formed from the real part's value (num-dual forms tanh from exponentials, which overflow to
+/// NaN for |x| > 354), abs takes the sign of the real part.
+macro_rules! real_for_dual {
+    ($([$($generics:tt)*] $dual:ty),* $(,)?) => {$(
+        impl<$($generics)*> Real for $dual {
+            #[inline]
+            fn re(self) -> f64 {
+                self.re
+            }
+            #[inline]
+            fn sqrt(self) -> Self {
+                DualNum::sqrt(&self)
+            }
+            #[inline]
+            fn exp(self) -> Self {
+                DualNum::exp(&self)
+            }
+            #[inline]
+            fn ln(self) -> Self {
+                DualNum::ln(&self)
+            }
+            #[inline]
+            fn atan(self) -> Self {
+                DualNum::atan(&self)
+            }
+            #[inline]
+            fn tanh(self) -> Self {
+                let t = self.re.tanh();
+                Self::new(t, self.eps * (1.0 - t * t))
+            }
+            #[inline]
+            fn logistic(self) -> Self {
+                let l = Real::logistic(self.re);
+                Self::new(l, self.eps * (l * (1.0 - l)))
+            }
+            #[inline]
+            fn abs(self) -> Self {
+                if self.re < 0.0 {
+                    -self
+                } else {
+                    self
+                }
+            }
+            #[inline]
+            fn sin(self) -> Self {
+                DualNum::sin(&self)
+            }
+            #[inline]
+            fn cos(self) -> Self {
+                DualNum::cos(&self)
+            }
+            #[inline]
+            fn powi(self, n: i32) -> Self {
+                DualNum::powi(&self, n)
+            }
+        }
+    )*};
 }
+
+real_for_dual!([] Dual64, [const N: usize] DualSVec64<N>);
 
 /// Directions of [`DualDirections`]: the Jacobian-vector products one right-hand side gives.
 pub const DIRECTIONS: usize = 4;
@@ -153,69 +166,6 @@ pub const DIRECTIONS: usize = 4;
 /// work (their dispatch, loops and bookkeeping) is then shared by the directions. A direction
 /// left at none (num-dual's `Derivative` of `None`) costs no arithmetic, as for a constant.
 pub type DualDirections = DualSVec64<DIRECTIONS>;
-
-impl<const N: usize> Real for DualSVec64<N> {
-    #[inline]
-    fn re(self) -> f64 {
-        self.re
-    }
-    #[inline]
-    fn sqrt(self) -> Self {
-        DualNum::sqrt(&self)
-    }
-    #[inline]
-    fn exp(self) -> Self {
-        DualNum::exp(&self)
-    }
-    #[inline]
-    fn ln(self) -> Self {
-        DualNum::ln(&self)
-    }
-    #[inline]
-    fn atan(self) -> Self {
-        DualNum::atan(&self)
-    }
-    #[inline]
-    fn tanh(self) -> Self {
-        // As for Dual64: from the real part's tanh, finite for large arguments.
-        let t = self.re.tanh();
-        DualSVec64::new(t, self.eps * (1.0 - t * t))
-    }
-    #[inline]
-    fn logistic(self) -> Self {
-        let l = Real::logistic(self.re);
-        DualSVec64::new(l, self.eps * (l * (1.0 - l)))
-    }
-    #[inline]
-    fn abs(self) -> Self {
-        if self.re < 0.0 {
-            -self
-        } else {
-            self
-        }
-    }
-    #[inline]
-    fn sin(self) -> Self {
-        DualNum::sin(&self)
-    }
-    #[inline]
-    fn cos(self) -> Self {
-        DualNum::cos(&self)
-    }
-    #[inline]
-    fn powi(self, n: i32) -> Self {
-        DualNum::powi(&self, n)
-    }
-}
-
-#[inline]
-fn num_traits_abs(x: Dual64) -> Dual64 {
-    if x.re < 0.0 {
-        -x
-    } else {
-        x
-    }
-}
 
 /// The larger of two values (the derivative of the one chosen).
 #[inline]
