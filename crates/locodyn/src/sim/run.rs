@@ -656,7 +656,7 @@ impl Recorder {
     }
 
     fn last_time(&self) -> Option<f64> {
-        (!self.series.is_empty()).then(|| self.series.column_at(0)[self.series.len() - 1])
+        self.series.column_at(0).last().copied()
     }
 }
 

@@ -207,12 +207,10 @@ pub struct System {
     traction: Vec<TractionSlot>,
     throttle: Schedule,
     ledger_start: usize,
-    /// The state of each ledger term the system has ([`LedgerTerm::ALL`] order); a term that
-    /// cannot be non-zero (no drives, no electrical models, kept per vehicle by a chain) has
-    /// none, so it costs the implicit solver nothing.
-    ledger_slots: [Option<usize>; LedgerTerm::ALL.len()],
     /// The groups of ledger terms the system has, whose states follow each other from
-    /// `ledger_start` in the order of [`LedgerTerm::ALL`].
+    /// `ledger_start` in the order of [`LedgerTerm::ALL`]; a term that cannot be non-zero (no
+    /// drives, no electrical models, kept per vehicle by a chain) has none, so it costs the
+    /// implicit solver nothing.
     ledger_groups: LedgerGroups,
     /// Whether the rail condition is the same for every contact ([`RailCondition::is_uniform`]),
     /// taken from `train.rail` here: its fields are plain public data that nothing changes
@@ -473,10 +471,8 @@ impl System {
                     .as_ref()
                     .is_some_and(|c| c.wheel_speed_difference),
         };
-        let mut ledger_slots = [None; LedgerTerm::ALL.len()];
-        for (k, term) in LedgerTerm::ALL.into_iter().enumerate() {
+        for term in LedgerTerm::ALL {
             if ledger_groups.holds(term) {
-                ledger_slots[k] = Some(state_names.len());
                 state_names.push(term.key().to_string());
                 nominal.push(energy_scale);
             }
@@ -532,7 +528,6 @@ impl System {
             traction,
             throttle: sc.driver.throttle.clone(),
             ledger_start,
-            ledger_slots,
             ledger_groups,
             uniform_rail,
             electrical,
@@ -751,7 +746,11 @@ impl System {
 
     /// The state of a ledger term, if the system has it.
     pub fn ledger_index(&self, term: LedgerTerm) -> Option<usize> {
-        self.ledger_slots[term as usize]
+        let groups = &self.ledger_groups;
+        let before = LedgerTerm::ALL.iter().take_while(|&&t| t != term);
+        groups
+            .holds(term)
+            .then(|| self.ledger_start + before.filter(|&&t| groups.holds(t)).count())
     }
 
     /// Whether a motor has an electrical model or a supply (otherwise the electrical input is
@@ -1622,6 +1621,40 @@ impl System {
             if let (Some(col), Some(s)) = (force, self.curving_force_state(i)) {
                 out[col] = y[s];
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each ledger term's state, found from the groups, carries the term's name, and the terms
+    /// held follow each other from the first ledger state: for the default start (a chain with
+    /// drives and V/f motors) and for SD1 (a rigid train with one drive).
+    #[test]
+    fn a_ledger_index_names_its_term() {
+        let sd1 = include_str!("../../../../benchmarks/sd1.toml");
+        for (name, text) in [("default", crate::DEFAULT_SCENARIO), ("sd1", sd1)] {
+            let sc = crate::scenario::load(name, text, vec![])
+                .expect("a scenario")
+                .0;
+            let system = System::new(&sc);
+            let held: Vec<usize> = LedgerTerm::ALL
+                .into_iter()
+                .filter_map(|term| {
+                    let i = system.ledger_index(term)?;
+                    assert_eq!(system.state_names()[i], term.key(), "{name}");
+                    Some(i)
+                })
+                .collect();
+            let first = system.first_ledger_state();
+            assert_eq!(
+                held,
+                (first..first + held.len()).collect::<Vec<_>>(),
+                "{name}"
+            );
+            assert!(held.len() >= 4, "{name}: {held:?}");
         }
     }
 }

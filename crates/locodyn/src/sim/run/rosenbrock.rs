@@ -66,6 +66,12 @@ struct RenewalColour {
     entries: Vec<(usize, usize, f64)>,
 }
 
+impl RenewalColour {
+    fn columns(&self) -> &[usize] {
+        &self.columns
+    }
+}
+
 /// Whether two values of a Jacobian entry differ by more than rounding.
 fn differs(a: f64, b: f64) -> bool {
     (a - b).abs() > 1e-12 * a.abs().max(b.abs())
@@ -78,27 +84,34 @@ fn seed<D: Real>(yd: &mut [D], y: &[f64]) {
     }
 }
 
-/// f at the dual state yd (seeded at y) with the columns of colour b of `batch` along
-/// direction b (at most [`DIRECTIONS`] colours): direction b of dd is the sum of those columns
-/// of the Jacobian.
-fn along_colours<'c>(
+/// Evaluates f at (t, y) along the columns of every colour of `colours`, [`DIRECTIONS`]
+/// colours a dual right-hand side, colour b of a batch along direction b; `take(colour, dd, b)`
+/// then reads them (direction b of dd is the sum of the colour's columns of the Jacobian).
+#[allow(clippy::too_many_arguments)]
+fn along_colours<C>(
     lp: &Loop,
     t: f64,
-    inputs: &crate::sim::Inputs,
     y: &[f64],
-    batch: impl Iterator<Item = &'c [usize]> + Clone,
+    colours: &[C],
+    columns: impl Fn(&C) -> &[usize],
     yd: &mut [DualDirections],
     dd: &mut [DualDirections],
+    mut take: impl FnMut(&C, &[DualDirections], usize),
 ) {
-    for (b, columns) in batch.clone().enumerate() {
-        for &j in columns {
-            yd[j] = DualDirections::from(y[j]).derivative(b);
+    let inputs = lp.inputs.borrow();
+    seed(yd, y);
+    for batch in colours.chunks(DIRECTIONS) {
+        for (b, colour) in batch.iter().enumerate() {
+            for &j in columns(colour) {
+                yd[j] = DualDirections::from(y[j]).derivative(b);
+            }
         }
-    }
-    lp.system.rhs(t, yd, inputs, dd);
-    for columns in batch {
-        for &j in columns {
-            yd[j] = DualDirections::from(y[j]);
+        lp.system.rhs(t, yd, &inputs, dd);
+        for (b, colour) in batch.iter().enumerate() {
+            for &j in columns(colour) {
+                yd[j] = DualDirections::from(y[j]);
+            }
+            take(colour, dd, b);
         }
     }
 }
@@ -246,19 +259,23 @@ impl ColouredJacobian {
         yd: &mut [DualDirections],
         dd: &mut [DualDirections],
     ) -> u64 {
-        let inputs = lp.inputs.borrow();
-        seed(yd, y);
-        for batch in self.colours.chunks(DIRECTIONS) {
-            let columns = batch.iter().map(|c| c.as_slice());
-            along_colours(lp, t, &inputs, y, columns, yd, dd);
-            for (b, cols) in batch.iter().enumerate() {
+        let (columns, values) = (&self.columns, &mut self.values);
+        along_colours(
+            lp,
+            t,
+            y,
+            &self.colours,
+            Vec::as_slice,
+            yd,
+            dd,
+            |cols, dd, b| {
                 for &j in cols {
-                    for &(i, p) in &self.columns[j] {
-                        self.values[p] = direction(&dd[i], b);
+                    for &(i, p) in &columns[j] {
+                        values[p] = direction(&dd[i], b);
                     }
                 }
-            }
-        }
+            },
+        );
         self.colours.len() as u64
     }
 
@@ -272,17 +289,21 @@ impl ColouredJacobian {
         yd: &mut [DualDirections],
         dd: &mut [DualDirections],
     ) -> u64 {
-        let inputs = lp.inputs.borrow();
-        seed(yd, y);
-        for batch in self.renewal.chunks(DIRECTIONS) {
-            let columns = batch.iter().map(|c| c.columns.as_slice());
-            along_colours(lp, t, &inputs, y, columns, yd, dd);
-            for (b, colour) in batch.iter().enumerate() {
+        let values = &mut self.values;
+        along_colours(
+            lp,
+            t,
+            y,
+            &self.renewal,
+            RenewalColour::columns,
+            yd,
+            dd,
+            |colour, dd, b| {
                 for &(i, p, known) in &colour.entries {
-                    self.values[p] = direction(&dd[i], b) - known;
+                    values[p] = direction(&dd[i], b) - known;
                 }
-            }
-        }
+            },
+        );
         self.renewal.len() as u64
     }
 }
