@@ -190,6 +190,9 @@ struct Controllers {
     /// Next sample index of each controller: speed controllers, vehicle control units, slip
     /// controllers, adhesion controllers.
     next: Vec<u64>,
+    /// Their sample periods [s], in the same order (gathered once: the fixed-step loops ask
+    /// for the next sample instant at every step).
+    periods_s: Vec<f64>,
     /// The inputs without controllers (the motors' scenario torques).
     base: Inputs,
     /// The torque demand of every motor: the scenario's, or a vehicle control unit's; a slip
@@ -380,8 +383,16 @@ impl Controllers {
                 }
             }
         }
+        let periods_s = speed
+            .iter()
+            .map(|c| c.spec.sample_period_s)
+            .chain(vehicle.iter().map(|c| c.spec.sample_period_s))
+            .chain(slip.iter().map(|c| c.spec.sample_period_s))
+            .chain(adhesion.iter().map(|c| c.spec.sample_period_s))
+            .collect::<Vec<f64>>();
         Ok(Controllers {
-            next: vec![0; speed.len() + vehicle.len() + slip.len() + adhesion.len()],
+            next: vec![0; periods_s.len()],
+            periods_s,
             demand: base.motor_torque_nm.clone(),
             speed,
             vehicle,
@@ -391,17 +402,9 @@ impl Controllers {
         })
     }
 
-    fn periods(&self) -> impl Iterator<Item = f64> + '_ {
-        self.speed
-            .iter()
-            .map(|c| c.spec.sample_period_s)
-            .chain(self.vehicle.iter().map(|c| c.spec.sample_period_s))
-            .chain(self.slip.iter().map(|c| c.spec.sample_period_s))
-            .chain(self.adhesion.iter().map(|c| c.spec.sample_period_s))
-    }
-
     fn next_sample_time(&self) -> f64 {
-        self.periods()
+        self.periods_s
+            .iter()
             .zip(&self.next)
             .map(|(p, &k)| k as f64 * p)
             .fold(f64::INFINITY, f64::min)
