@@ -211,14 +211,8 @@ struct Updates {
 }
 
 impl Updates {
-    /// From (row, column, position) in the matrix's numbering, in the order of the solve, for
-    /// a matrix of n rows. Every row and column is checked to be below n: [`Updates::sweep`]
-    /// relies on it.
-    fn new(list: Vec<(usize, usize, usize)>, n: usize) -> Updates {
-        assert!(
-            list.iter().all(|&(i, j, _)| i < n && j < n),
-            "the updates' rows and columns are the matrix's"
-        );
+    /// From (row, column, position) in the matrix's numbering, in the order of the solve.
+    fn new(list: Vec<(usize, usize, usize)>) -> Updates {
         let index = |k: usize| u32::try_from(k).expect("fewer than 2^32 states");
         Updates {
             ops: list
@@ -230,24 +224,6 @@ impl Updates {
                 })
                 .collect(),
             position: list.iter().map(|&(_, _, p)| p).collect(),
-        }
-    }
-
-    /// b[i] −= v b[j] for every update in turn, without bounds checks: SD1's loop spent a
-    /// third of its solves' instructions checking indices it cannot get wrong (per 1 ms step
-    /// 322 of 7571; measured with callgrind).
-    ///
-    /// # Safety
-    ///
-    /// b must have at least as many entries as the matrix `new` was given has rows.
-    #[inline]
-    unsafe fn sweep(&self, b: &mut [f64]) {
-        for op in &self.ops {
-            let (i, j) = (op.i as usize, op.j as usize);
-            // SAFETY: i, j < n (checked in `new`) and n <= b.len() (the caller's contract).
-            unsafe {
-                *b.get_unchecked_mut(i) -= op.v * *b.get_unchecked(j);
-            }
         }
     }
 }
@@ -335,8 +311,8 @@ impl SparseLu {
         };
         let upper_pivot = upper.iter().map(|&(k, _, _)| k).collect();
         let (lower, upper) = (
-            Updates::new(to_matrix(lower), n),
-            Updates::new(to_matrix(upper), n),
+            Updates::new(to_matrix(lower)),
+            Updates::new(to_matrix(upper)),
         );
         // The numeric elimination of row k: for each L entry (k, j) in increasing j, the
         // entries (j, c) of U's row j right of its diagonal update the entry (k, c), which is in
@@ -435,14 +411,15 @@ impl SparseLu {
 
     /// Solves A x = b in place (b in the matrix's own numbering) with the last factorisation.
     pub fn solve(&self, b: &mut [f64]) {
-        assert_eq!(b.len(), self.n, "a right-hand side of the matrix's size");
-        // SAFETY: b has the matrix's n entries (asserted above).
-        unsafe { self.lower.sweep(b) };
+        for op in &self.lower.ops {
+            b[op.i as usize] -= op.v * b[op.j as usize];
+        }
         for (k, &i) in self.perm.iter().enumerate() {
             b[i] *= self.inverse_pivot[k];
         }
-        // SAFETY: as for the lower sweep.
-        unsafe { self.upper.sweep(b) };
+        for op in &self.upper.ops {
+            b[op.i as usize] -= op.v * b[op.j as usize];
+        }
     }
 }
 
