@@ -193,7 +193,7 @@ fn sd1_steady_state_and_modal_structure() {
             dy[i]
         );
     }
-    let net = &system.networks[0];
+    let net = &system.networks()[0];
     let r_fres = 0.625 * 52000.0;
     for (k, want) in [(0, r_fres), (1, r_fres), (2, r_fres), (3, r_fres / 2.0)] {
         let (torque, _, _) = net.spring_torque(k, &y);

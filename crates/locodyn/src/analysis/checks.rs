@@ -60,12 +60,12 @@ fn drive_modes(
     system: &System,
     all: &Result<modes::Modes, String>,
 ) -> Result<Vec<(f64, Vec<String>)>, String> {
-    if system.networks.is_empty() {
+    if system.networks().is_empty() {
         return Err("no drives".into());
     }
     let m = all.clone()?;
     let drive_state = |name: &str| {
-        system.networks.iter().any(|n| {
+        system.networks().iter().any(|n| {
             n.nodes
                 .iter()
                 .any(|x| name == format!("{}_omega_radps", x.name))
@@ -431,11 +431,11 @@ fn pressure(sc: &Scenario, system: &System, r: &RunResult) -> Check {
     let Some(limit) = sc.checks.max_contact_pressure_pa else {
         return skipped(NAME, "no [checks] max_contact_pressure".into());
     };
-    if system.networks.iter().all(|n| n.contact.is_none()) {
+    if system.networks().iter().all(|n| n.contact.is_none()) {
         return skipped(NAME, "no [contact]".into());
     }
     let mut worst: Option<(f64, String)> = None;
-    for net in &system.networks {
+    for net in system.networks() {
         let Some(law) = &net.contact else { continue };
         for w in &net.wheels {
             let q = r
@@ -476,7 +476,7 @@ fn pressure(sc: &Scenario, system: &System, r: &RunResult) -> Check {
 fn unbalance(c: &ChecksSettings, system: &System) -> Check {
     const NAME: &str = "coupling_unbalance";
     let wheels: Vec<_> = system
-        .networks
+        .networks()
         .iter()
         .flat_map(|n| n.wheels.iter())
         .filter(|w| w.unbalance > 0.0)

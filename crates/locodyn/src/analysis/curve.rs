@@ -133,12 +133,12 @@ struct Units<'a> {
 
 impl Units<'_> {
     fn vehicle(&self, i: usize) -> &Vehicle {
-        &self.system.train.vehicles[i]
+        &self.system.train().vehicles[i]
     }
 
     fn adhesion(&self, i: usize, v: f64) -> f64 {
         self.system
-            .train
+            .train()
             .adhesion_limit(i, 0.0, self.x0, v)
             .unwrap_or(f64::INFINITY)
     }
@@ -239,7 +239,7 @@ fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 pub fn traction_curve(sc: &Scenario, spec: &CurveSpec) -> TractionCurve {
     let system = System::new(sc);
     let units = Units {
-        units: system.train.traction_units().map(|(i, _)| i).collect(),
+        units: system.train().traction_units().map(|(i, _)| i).collect(),
         system: &system,
         g: sc.constants.g,
         x0: sc.train.initial_position_m,

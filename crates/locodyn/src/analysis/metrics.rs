@@ -161,7 +161,7 @@ fn utilisation(
     for i in (0..n).step_by(stride) {
         let (mut f_all, mut a_all) = (0.0, 0.0);
         for (k, (net_index, wheels)) in axles.iter().enumerate() {
-            let net = &system.networks[*net_index];
+            let net = &system.networks()[*net_index];
             let Some(contact) = &net.contact else {
                 continue;
             };
@@ -172,13 +172,18 @@ fn utilisation(
             };
             let Some(speed) = speed else { continue };
             let v = speed[i];
-            let front = x[i] - system.train.offsets_m[net.vehicle];
+            let front = x[i] - system.train().offsets_m[net.vehicle];
             let mut avail = 0.0;
             for &w in wheels {
                 let wheel = &net.wheels[w];
                 let load = col(&format!("{}_load_n", wheel.name)).map_or(wheel.load_n, |q| q[i]);
-                let factor =
-                    net.friction_factor(w, t[i], front, &system.train.rail, &system.train.track);
+                let factor = net.friction_factor(
+                    w,
+                    t[i],
+                    front,
+                    &system.train().rail,
+                    &system.train().track,
+                );
                 if load > 0.0 {
                     avail += load * contact.peak_force_over_load(load, v) * factor;
                 }

@@ -207,7 +207,7 @@ pub fn at_operating_point(
             (st.state, inputs)
         }
         None => {
-            let unknown = if system.networks.is_empty() {
+            let unknown = if system.networks().is_empty() {
                 SteadyUnknown::Speed
             } else {
                 SteadyUnknown::Nothing

@@ -70,7 +70,7 @@ impl EnergyLedger {
         let d_d = q(LedgerTerm::DamperDissipation);
         let d_k = q(LedgerTerm::ContactDissipation);
         let (mut drot, mut dela) = (0.0, 0.0);
-        for net in &system.networks {
+        for net in system.networks() {
             let (k1, e1) = net.energies(y1);
             let (k0, e0) = net.energies(y0);
             drot += k1 - k0;

@@ -674,7 +674,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
     if sc.solver.initialisation == Initialisation::Steady {
         let unknown = if !controllers.speed.is_empty() {
             SteadyUnknown::Throttle
-        } else if system.networks.is_empty() {
+        } else if system.networks().is_empty() {
             SteadyUnknown::Speed
         } else {
             SteadyUnknown::Nothing

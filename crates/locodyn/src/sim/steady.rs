@@ -237,7 +237,10 @@ pub fn solve_held(
         HeldTarget::Acceleration(a) => {
             let f = system.forces(0.0, y0, &base);
             HeldTarget::Traction(
-                system.train.effective_mass_kg * a + f.resistance + f.curve_resistance + f.gravity,
+                system.train().effective_mass_kg * a
+                    + f.resistance
+                    + f.curve_resistance
+                    + f.gravity,
             )
         }
         t => t,
@@ -254,7 +257,7 @@ pub fn solve_held(
         load_force_n: z[n - 1],
         ..base.clone()
     };
-    let force_scale = system.train.effective_mass_kg;
+    let force_scale = system.train().effective_mass_kg;
     let mut residual = |z: &[f64], r: &mut [f64]| {
         for (k, &i) in free.iter().enumerate() {
             y[i] = z[k];

@@ -192,16 +192,18 @@ pub struct Chain {
     pub ledger0: usize,
 }
 
-/// The continuous-time system of a scenario.
+/// The continuous-time system of a scenario. Its parts are read through accessors and never
+/// changed after [`System::new`]: what it derives from them there (the state layout, the
+/// ledger's groups, whether the rail condition is uniform, the signal columns) stays true.
 #[derive(Clone, Debug)]
 pub struct System {
-    pub train: PointMassTrain,
+    train: PointMassTrain,
     /// The drive networks, their states after the traction lags.
-    pub networks: Vec<Network>,
+    networks: Vec<Network>,
     /// The DC links, their states after the networks'.
-    pub supplies: Vec<PlacedSupply>,
+    supplies: Vec<PlacedSupply>,
     /// The coupled vehicles, if the train has couplers (otherwise it is one rigid mass).
-    pub chain: Option<Chain>,
+    chain: Option<Chain>,
     /// Initial coupler strokes as a multiple of their slack.
     initial_slack: f64,
     traction: Vec<TractionSlot>,
@@ -213,9 +215,8 @@ pub struct System {
     /// implicit solver nothing.
     ledger_groups: LedgerGroups,
     /// Whether the rail condition is the same for every contact ([`RailCondition::is_uniform`]),
-    /// taken from `train.rail` here: its fields are plain public data that nothing changes
-    /// after construction, and asking it at every right-hand side cost SD1's loop 86
-    /// instructions a step.
+    /// taken from `train.rail` at construction (which nothing changes afterwards): asking it
+    /// at every right-hand side cost SD1's loop 86 instructions a step.
     uniform_rail: bool,
     /// Whether any motor draws electrical power with losses (else its input is its work).
     electrical: bool,
@@ -574,6 +575,26 @@ impl System {
 
     pub fn len(&self) -> usize {
         self.n
+    }
+
+    /// The train: its vehicles, track, resistance and rail condition.
+    pub fn train(&self) -> &PointMassTrain {
+        &self.train
+    }
+
+    /// The drive networks, in the order of their states.
+    pub fn networks(&self) -> &[Network] {
+        &self.networks
+    }
+
+    /// The DC links, their states after the networks'.
+    pub fn supplies(&self) -> &[PlacedSupply] {
+        &self.supplies
+    }
+
+    /// The coupled vehicles, if the train has couplers.
+    pub fn chain(&self) -> Option<&Chain> {
+        self.chain.as_ref()
     }
 
     pub fn is_empty(&self) -> bool {
