@@ -158,6 +158,7 @@ fn utilisation(
     let mut sum_f = vec![0.0; axles.len()];
     let mut sum_avail = vec![0.0; axles.len()];
     let (mut ratio_sum, mut count) = (0.0, 0usize);
+    let train = system.train();
     for i in (0..n).step_by(stride) {
         let (mut f_all, mut a_all) = (0.0, 0.0);
         for (k, (net_index, wheels)) in axles.iter().enumerate() {
@@ -172,18 +173,12 @@ fn utilisation(
             };
             let Some(speed) = speed else { continue };
             let v = speed[i];
-            let front = x[i] - system.train().offsets_m[net.vehicle];
+            let front = x[i] - train.offsets_m[net.vehicle];
             let mut avail = 0.0;
             for &w in wheels {
                 let wheel = &net.wheels[w];
                 let load = col(&format!("{}_load_n", wheel.name)).map_or(wheel.load_n, |q| q[i]);
-                let factor = net.friction_factor(
-                    w,
-                    t[i],
-                    front,
-                    &system.train().rail,
-                    &system.train().track,
-                );
+                let factor = net.friction_factor(w, t[i], front, &train.rail, &train.track);
                 if load > 0.0 {
                     avail += load * contact.peak_force_over_load(load, v) * factor;
                 }

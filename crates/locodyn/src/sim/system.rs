@@ -587,16 +587,6 @@ impl System {
         &self.networks
     }
 
-    /// The DC links, their states after the networks'.
-    pub fn supplies(&self) -> &[PlacedSupply] {
-        &self.supplies
-    }
-
-    /// The coupled vehicles, if the train has couplers.
-    pub fn chain(&self) -> Option<&Chain> {
-        self.chain.as_ref()
-    }
-
     pub fn is_empty(&self) -> bool {
         self.n == 0
     }
