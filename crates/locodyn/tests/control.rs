@@ -95,3 +95,61 @@ fn noisy_sensors_give_the_same_run_for_the_same_seed() {
     let (mean, _, _) = after(&a, "axle1_slip_velocity_mps", 1.5);
     assert!((mean / 0.3 - 1.0).abs() < 0.05, "{mean}");
 }
+
+/// The traction controllers never get a negative demand: a negative value in the driver's
+/// force schedule, and a negative motor torque that a wheel-slip or adhesion controller without
+/// a `demand` of its own would take as its demand, are errors at their place in the file
+/// (such a torque once reached the slope seeker's clamp to [0, demand] and panicked).
+#[test]
+fn a_negative_traction_demand_is_a_located_error() {
+    let errors = |text: &str, set: &[&str]| {
+        let o = set.iter().map(|s| Override::parse(s).unwrap()).collect();
+        scenario::load("c.toml", text, o).expect_err("must fail")
+    };
+    let e = errors(START, &["controllers.vcu.force[1].value=\"-150 kN\""]);
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(
+        e[0].message
+            .contains("controllers.vcu.force[1].value` must be ≥ 0"),
+        "{}",
+        e[0].message
+    );
+
+    let sd1 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/sd1.toml"
+    ))
+    .unwrap();
+    let braking = sd1.replace("torque = \"8904.1096 N*m\"", "torque = \"-8904.1096 N*m\"");
+    assert_ne!(braking, sd1);
+    let slope_seeker = braking.replace(
+        &braking[braking.find("[controllers.wsc]").unwrap()..braking.find("[solver]").unwrap()],
+        "[controllers.ss]\ntype = \"slope_seeking\"\nsample_period = \"1 ms\"\nmotor = \"motor\"\n\
+         speed_node = \"wheel1\"\nradius = \"0.625 m\"\ntest_amplitude = \"200 N*m\"\n\
+         desired_gradient = \"0.02 s/m\"\n\n",
+    );
+    for (text, name) in [(&braking, "wsc"), (&slope_seeker, "ss")] {
+        let e = errors(text, &[]);
+        assert_eq!(e.len(), 1, "{e:?}");
+        let msg = &e[0].message;
+        assert!(
+            msg.starts_with(&format!(
+                "`controllers.{name}.motor`: motor `motor` has a torque of -8904.1096 N*m"
+            )),
+            "{msg}"
+        );
+        let line = match &e[0].origin {
+            scenario::Origin::File { line, .. } => *line,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(
+            text.lines().nth(line - 1).unwrap().trim(),
+            "motor = \"motor\"",
+            "{name}"
+        );
+        // With a demand of its own the controller does not take the motor's torque.
+        let own = format!("controllers.{name}.demand=\"8000 N*m\"");
+        let o = vec![Override::parse(&own).unwrap()];
+        assert!(scenario::load("c.toml", text, o).is_ok(), "{name}");
+    }
+}

@@ -2587,22 +2587,24 @@ fn lower_controllers(
                 Some(hold),
                 Some(rates),
                 Some(sensor),
-            ) => out.push(ControllerSpec::Slip(SlipControllerDef {
-                sensor,
-                name: name.clone(),
-                sample_period_s: p,
-                motor,
-                speed_node,
-                radius_m,
-                reference,
-                demand_nm,
-                acceleration_threshold_mps2: a_t,
-                slip_threshold_mps: v_st,
-                filter_time_s: tau,
-                reduction_rate_nmps: r_d,
-                hold_time_s: hold,
-                recovery_rates_nmps: rates,
-            })),
+            ) if control::inherited_demand_is_traction(l, name, c, &motor, drives) => {
+                out.push(ControllerSpec::Slip(SlipControllerDef {
+                    sensor,
+                    name: name.clone(),
+                    sample_period_s: p,
+                    motor,
+                    speed_node,
+                    radius_m,
+                    reference,
+                    demand_nm,
+                    acceleration_threshold_mps2: a_t,
+                    slip_threshold_mps: v_st,
+                    filter_time_s: tau,
+                    reduction_rate_nmps: r_d,
+                    hold_time_s: hold,
+                    recovery_rates_nmps: rates,
+                }))
+            }
             _ => ok = false,
         }
     }

@@ -36,6 +36,36 @@ pub(super) fn drive_names(drives: &[DriveSpec]) -> (Vec<&str>, Vec<&str>) {
     )
 }
 
+/// Whether a wheel-slip or adhesion controller without a `demand` of its own may take its
+/// motor's torque as the demand: these controllers work in traction, so that torque must not be
+/// negative (a negative one is an error at the controller's `motor`).
+pub(super) fn inherited_demand_is_traction(
+    l: &mut Lower,
+    name: &str,
+    c: &RawController,
+    motor: &str,
+    drives: &[DriveSpec],
+) -> bool {
+    let torque_nm = drives
+        .iter()
+        .flat_map(|d| &d.motors)
+        .find(|m| m.name == motor)
+        .map_or(0.0, |m| m.torque_nm);
+    if c.demand.is_some() || torque_nm >= 0.0 {
+        return true;
+    }
+    let at = c.motor.as_ref().map_or(c.kind.span(), |s| s.span());
+    l.err(
+        at,
+        format!(
+            "`controllers.{name}.motor`: motor `{motor}` has a torque of {torque_nm} N*m, which a \
+             controller without `demand` takes as its demand; it works in traction only (≥ 0 N*m)"
+        ),
+        Some("give the controller a `demand`, or the motor a torque ≥ 0".to_string()),
+    );
+    false
+}
+
 /// `s` if it is one of `list` (a drive's motors or nodes), else an error at it naming `field`
 /// with the nearest name as help.
 pub(super) fn known_name(
@@ -96,8 +126,8 @@ pub(super) fn lower_sensor(
     })
 }
 
-/// A schedule of (time, value) points in `expect` units: times not going back, at most two
-/// points at one time (a step).
+/// A schedule of (time, value) points in `expect` units, values ≥ 0: times not going back, at
+/// most two points at one time (a step).
 pub(super) fn lower_schedule(
     l: &mut Lower,
     points: &Sp<Vec<RawSchedulePoint>>,
@@ -108,7 +138,7 @@ pub(super) fn lower_schedule(
     let mut ok = true;
     for (i, p) in points.get().iter().enumerate() {
         let t = l.q(&p.at, Expect::TIME, &format!("{field}[{i}].at"));
-        let v = l.q(&p.value, expect, &format!("{field}[{i}].value"));
+        let v = l.positive(&p.value, expect, &format!("{field}[{i}].value"), true);
         let (Some(t), Some(v)) = (t, v) else {
             ok = false;
             continue;
@@ -435,6 +465,9 @@ pub(super) fn lower_adhesion_control(
     let (motor, speed_node, radius_m, demand_nm, seeker, sensor, sample_period_s) =
         (motor?, node?, radius?, demand?, seeker?, sensor?, period?);
     let (min_slip_mps, max_slip_mps, initial_slip_mps) = (min?, max?, start?);
+    if !inherited_demand_is_traction(l, name, c, &motor, drives) {
+        return None;
+    }
     if !(min_slip_mps < max_slip_mps && (min_slip_mps..=max_slip_mps).contains(&initial_slip_mps)) {
         l.err(
             at,
