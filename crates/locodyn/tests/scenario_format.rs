@@ -139,6 +139,23 @@ fn parameters_are_checked_where_they_are_used() {
     assert_eq!(e.help.as_deref(), Some("did you mean `$wagon_mass`?"));
 }
 
+/// A consist beyond the largest train is an error at its entry, found before the vehicles are
+/// built (a count of 10^11 once tried to allocate them all).
+#[test]
+fn a_train_of_more_than_a_thousand_vehicles_is_rejected() {
+    let text = BASE.replace("\"10 * wagon\"", "\"100000000000 * wagon\"");
+    let e = single_error(&text, &[]);
+    assert!(
+        e.message
+            .contains("this entry makes 100000000001 vehicles, more than the 1000"),
+        "{}",
+        e.message
+    );
+    assert_eq!(line_col(&e), (16, 20), "points at the entry");
+    let sc = load(&BASE.replace("\"10 * wagon\"", "\"999 * wagon\""), &[]).unwrap();
+    assert_eq!(sc.train.vehicles.len(), 1000);
+}
+
 #[test]
 fn keys_of_another_resistance_model_are_rejected() {
     let text = BASE.replace(

@@ -1209,6 +1209,12 @@ fn lower_rail(l: &mut Lower, raw: &RawRail) -> Option<RailCondition> {
     })
 }
 
+/// The most vehicles a train may have. The longest trains run have about 700 wagons. The
+/// implicit solvers' set-up grows with the square of the states (diffsol finds the Jacobian's
+/// pattern with dense columns): heavy_haul_100 with 1000 wagons (about 6000 states) ran 5 s
+/// in 0.86 GB at its peak, and 20 000 wagons asked for 115 GB.
+const MAX_VEHICLES: usize = 1000;
+
 /// Parses "N * type", "N x type" or "type".
 fn consist_entry(text: &str) -> Result<(usize, &str), String> {
     let t = text.trim();
@@ -1241,6 +1247,22 @@ fn lower_train(
     let mut ok = true;
     for entry in &t.consist {
         match consist_entry(entry.get()) {
+            Ok((n, _)) if list.len().saturating_add(n) > MAX_VEHICLES => {
+                l.err(
+                    entry.span(),
+                    format!(
+                        "train.consist: this entry makes {} vehicles, more than the {MAX_VEHICLES} \
+                         a train may have",
+                        list.len().saturating_add(n)
+                    ),
+                    Some(
+                        "the longest trains run have about 700 wagons; the implicit solvers' \
+                         Jacobian set-up grows with the square of the states"
+                            .into(),
+                    ),
+                );
+                return None;
+            }
             Ok((n, name)) => match vehicles.get(name) {
                 Some(v) => list.extend(std::iter::repeat_n(v.clone(), n)),
                 None => {
