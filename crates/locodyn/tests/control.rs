@@ -153,3 +153,19 @@ fn a_negative_traction_demand_is_a_located_error() {
         assert!(scenario::load("c.toml", text, o).is_ok(), "{name}");
     }
 }
+
+/// A controller sampled so fast that its samples (each ends an integration segment) could not
+/// be run is an error at its sample period, like an output grid of too many samples.
+#[test]
+fn a_sample_period_too_short_for_the_run_is_a_located_error() {
+    let o = vec![Override::parse("controllers.vcu.sample_period=\"1e-9 ms\"").unwrap()];
+    let e = scenario::load("c.toml", START, o).expect_err("must fail");
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(
+        e[0].message
+            .starts_with("controllers.vcu.sample_period = 1.000e-12 s gives more than 5e7 samples"),
+        "{}",
+        e[0].message
+    );
+    assert!(matches!(e[0].origin, scenario::Origin::CommandLine { .. }));
+}

@@ -2896,12 +2896,30 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
         0.5,
         false,
     );
+    // Every sample of a controller ends an integration segment.
+    if let (Some(t), Some(list)) = (stop_time, &controllers) {
+        for c in list {
+            let dt = c.sample_period_s();
+            if t / dt > 5e7 {
+                let period = raw.controllers.get(c.name()).map(|r| &r.sample_period);
+                l.err(
+                    period.map_or(0..0, |q| q.0.span()),
+                    format!(
+                        "controllers.{}.sample_period = {dt:.3e} s gives more than 5e7 samples \
+                         over stop.time = {t} s",
+                        c.name()
+                    ),
+                    None,
+                );
+            }
+        }
+    }
     if let (Some(t), Some(dt)) = (stop_time, interval) {
         if t / dt > 5e7 {
             l.err(
                 raw.output.interval.as_ref().map_or(0..0, |q| q.0.span()),
                 format!(
-                    "output.interval = {dt} s gives more than 5e7 samples over stop.time = {t} s"
+                    "output.interval = {dt:.3e} s gives more than 5e7 samples over stop.time = {t} s"
                 ),
                 None,
             );

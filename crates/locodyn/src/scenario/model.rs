@@ -189,6 +189,16 @@ impl ControllerSpec {
             ControllerSpec::Adhesion(s) => &s.name,
         }
     }
+
+    /// The controller's sample period [s].
+    pub fn sample_period_s(&self) -> f64 {
+        match self {
+            ControllerSpec::Speed(s) => s.sample_period_s,
+            ControllerSpec::Slip(s) => s.sample_period_s,
+            ControllerSpec::Vehicle(s) => s.sample_period_s,
+            ControllerSpec::Adhesion(s) => s.sample_period_s,
+        }
+    }
 }
 
 /// The integration method (all from diffsol).
