@@ -181,7 +181,8 @@ pub fn generate(
         2.0 * std::f64::consts::PI / min_wavelength_m,
     );
     let k_first = (w_lo / dw).ceil() as usize;
-    let k_last = ((w_hi / dw).floor() as usize).min(n / 2 - 1);
+    // A record of fewer than four samples has no line below the Nyquist one.
+    let k_last = ((w_hi / dw).floor() as usize).min((n / 2).saturating_sub(1));
     // The record must hold the longest wavelength, or its band would silently start higher.
     if dw > w_lo * (1.0 + 1e-12) || k_first == 0 || k_first > k_last {
         return Err(IrregularityError::EmptyBand);
@@ -281,6 +282,11 @@ mod tests {
         assert_eq!(
             generate(c, 5000.0, 1.0, 1.524, 304.8, 1),
             Err(IrregularityError::SpacingTooCoarse)
+        );
+        // A record shorter than two samples (once an overflow in the band's last line).
+        assert_eq!(
+            generate(c, 0.1, 0.25, 1.524, 304.8, 1),
+            Err(IrregularityError::EmptyBand)
         );
         assert_eq!(
             generate(c, -1.0, 0.25, 1.524, 304.8, 1),
