@@ -191,11 +191,17 @@ fn finish(
     })
 }
 
-/// Solves J x = r (J m × n, row-major, m ≥ n) in the least-squares sense by nalgebra's SVD.
+/// Solves J x = r (J m × n, row-major, m ≥ n) in the least-squares sense by nalgebra's SVD;
+/// None if J is not finite or the SVD does not converge in 100 sweeps of its columns (without
+/// the bound the SVD of a Jacobian with entries near 1e300, a gear ratio of 1e-300, never
+/// returned).
 fn solve_dense(jac: &[f64], r: &[f64], m: usize, n: usize) -> Option<Vec<f64>> {
+    if !jac.iter().chain(r).all(|x| x.is_finite()) {
+        return None;
+    }
     let a = nalgebra::DMatrix::from_row_slice(m, n, jac);
     let b = nalgebra::DVector::from_column_slice(r);
-    let svd = a.svd(true, true);
+    let svd = a.try_svd(true, true, f64::EPSILON, 100 * n.max(1))?;
     let smax = svd.singular_values.max();
     if smax.is_nan() || smax <= 0.0 {
         return None;
