@@ -16,6 +16,14 @@ fn load(text: &str, set: &[&str]) -> Scenario {
     }
 }
 
+/// The one error of `text` with the overrides `set`.
+fn single_error(text: &str, set: &[&str]) -> scenario::ScenarioError {
+    let o = set.iter().map(|s| Override::parse(s).unwrap()).collect();
+    let mut e = scenario::load("c.toml", text, o).expect_err("must fail");
+    assert_eq!(e.len(), 1, "{e:?}");
+    e.remove(0)
+}
+
 fn run(sc: &Scenario) -> RunResult {
     let r = sim::run(sc, &mut |_| {}).unwrap();
     assert_eq!(r.stop, sim::StopReason::Time, "{:?}", r.stop);
@@ -102,17 +110,12 @@ fn noisy_sensors_give_the_same_run_for_the_same_seed() {
 /// (such a torque once reached the slope seeker's clamp to [0, demand] and panicked).
 #[test]
 fn a_negative_traction_demand_is_a_located_error() {
-    let errors = |text: &str, set: &[&str]| {
-        let o = set.iter().map(|s| Override::parse(s).unwrap()).collect();
-        scenario::load("c.toml", text, o).expect_err("must fail")
-    };
-    let e = errors(START, &["controllers.vcu.force[1].value=\"-150 kN\""]);
-    assert_eq!(e.len(), 1, "{e:?}");
+    let e = single_error(START, &["controllers.vcu.force[1].value=\"-150 kN\""]);
     assert!(
-        e[0].message
+        e.message
             .contains("controllers.vcu.force[1].value` must be ≥ 0"),
         "{}",
-        e[0].message
+        e.message
     );
 
     let sd1 = std::fs::read_to_string(concat!(
@@ -129,16 +132,15 @@ fn a_negative_traction_demand_is_a_located_error() {
          desired_gradient = \"0.02 s/m\"\n\n",
     );
     for (text, name) in [(&braking, "wsc"), (&slope_seeker, "ss")] {
-        let e = errors(text, &[]);
-        assert_eq!(e.len(), 1, "{e:?}");
-        let msg = &e[0].message;
+        let e = single_error(text, &[]);
+        let msg = &e.message;
         assert!(
             msg.starts_with(&format!(
                 "`controllers.{name}.motor`: motor `motor` has a torque of -8904.1096 N*m"
             )),
             "{msg}"
         );
-        let line = match &e[0].origin {
+        let line = match &e.origin {
             scenario::Origin::File { line, .. } => *line,
             other => panic!("{other:?}"),
         };
@@ -158,14 +160,8 @@ fn a_negative_traction_demand_is_a_located_error() {
 /// be run is an error at its sample period, like an output grid of too many samples.
 #[test]
 fn a_sample_period_too_short_for_the_run_is_a_located_error() {
-    let o = vec![Override::parse("controllers.vcu.sample_period=\"1e-9 ms\"").unwrap()];
-    let e = scenario::load("c.toml", START, o).expect_err("must fail");
-    assert_eq!(e.len(), 1, "{e:?}");
-    assert!(
-        e[0].message
-            .starts_with("controllers.vcu.sample_period = 1.000e-12 s gives more than 5e7 samples"),
-        "{}",
-        e[0].message
-    );
-    assert!(matches!(e[0].origin, scenario::Origin::CommandLine { .. }));
+    let e = single_error(START, &["controllers.vcu.sample_period=\"1e-9 ms\""]);
+    let expected = "controllers.vcu.sample_period = 1.000e-12 s gives more than 5e7 samples";
+    assert!(e.message.starts_with(expected), "{}", e.message);
+    assert!(matches!(e.origin, scenario::Origin::CommandLine { .. }));
 }
