@@ -192,9 +192,9 @@ fn finish(
 }
 
 /// Solves J x = r (J m × n, row-major, m ≥ n) in the least-squares sense by nalgebra's SVD;
-/// None if J is not finite or the SVD does not converge in 100 sweeps of its columns (without
-/// the bound the SVD of a Jacobian with entries near 1e300, a gear ratio of 1e-300, never
-/// returned).
+/// None if J is not finite or the SVD does not converge in 100 n of its implicit-shift
+/// iterations, where it needs a few per singular value (without the bound the SVD of a
+/// Jacobian with entries near 1e300, a gear ratio of 1e-300, never returned).
 fn solve_dense(jac: &[f64], r: &[f64], m: usize, n: usize) -> Option<Vec<f64>> {
     if !jac.iter().chain(r).all(|x| x.is_finite()) {
         return None;
