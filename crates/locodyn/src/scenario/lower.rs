@@ -2633,6 +2633,21 @@ fn lower_controllers(
     ok.then_some(out)
 }
 
+/// The most samples a sample period may give over the run (an output grid, a controller's).
+const MAX_SAMPLES: f64 = 5e7;
+
+/// An error at `at` (the scenario's start without it) if the period `dt` of `field` gives more
+/// than [`MAX_SAMPLES`] samples over the stop time `t`.
+fn sample_count(l: &mut Lower, field: &str, dt: f64, t: f64, at: Option<Range<usize>>) {
+    if t / dt > MAX_SAMPLES {
+        l.err(
+            at.unwrap_or(0..0),
+            format!("{field} = {dt:.3e} s gives more than {MAX_SAMPLES:e} samples over stop.time = {t} s"),
+            None,
+        );
+    }
+}
+
 fn lower_solver(l: &mut Lower, raw: &RawSolver) -> Option<SolverSettings> {
     let d = SolverSettings::default();
     let method = match &raw.method {
@@ -2896,33 +2911,19 @@ pub(super) fn lower(l: &mut Lower, raw: &RawScenario) -> Option<Scenario> {
         0.5,
         false,
     );
-    // Every sample of a controller ends an integration segment.
-    if let (Some(t), Some(list)) = (stop_time, &controllers) {
-        for c in list {
-            let dt = c.sample_period_s();
-            if t / dt > 5e7 {
-                let period = raw.controllers.get(c.name()).map(|r| &r.sample_period);
-                l.err(
-                    period.map_or(0..0, |q| q.0.span()),
-                    format!(
-                        "controllers.{}.sample_period = {dt:.3e} s gives more than 5e7 samples \
-                         over stop.time = {t} s",
-                        c.name()
-                    ),
-                    None,
-                );
-            }
+    if let Some(t) = stop_time {
+        // Every sample of a controller ends an integration segment.
+        for c in controllers.iter().flatten() {
+            let period = raw
+                .controllers
+                .get(c.name())
+                .map(|r| r.sample_period.0.span());
+            let field = format!("controllers.{}.sample_period", c.name());
+            sample_count(l, &field, c.sample_period_s(), t, period);
         }
-    }
-    if let (Some(t), Some(dt)) = (stop_time, interval) {
-        if t / dt > 5e7 {
-            l.err(
-                raw.output.interval.as_ref().map_or(0..0, |q| q.0.span()),
-                format!(
-                    "output.interval = {dt:.3e} s gives more than 5e7 samples over stop.time = {t} s"
-                ),
-                None,
-            );
+        if let Some(dt) = interval {
+            let at = raw.output.interval.as_ref().map(|q| q.0.span());
+            sample_count(l, "output.interval", dt, t, at);
         }
     }
     let checks = lower_checks(l, &raw.checks);
