@@ -4,27 +4,18 @@
 //! seeker's panic on a negative motor torque and a train of 100 000 wagons whose solver set-up
 //! asked for terabytes.
 
-use locodyn::scenario::{self, Origin, Override};
+mod common;
+
+use common::{assert_located, shipped_scenarios};
+use locodyn::scenario::{self, Override};
 use locodyn::sim;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use std::ops::Range;
+use std::sync::LazyLock;
 
-fn shipped() -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    for dir in ["scenarios", "benchmarks"] {
-        let dir = format!("{}/../../{dir}", env!("CARGO_MANIFEST_DIR"));
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.extension().is_some_and(|e| e == "toml") {
-                let text = std::fs::read_to_string(&path).unwrap();
-                out.push((path.display().to_string(), text));
-            }
-        }
-    }
-    out.sort();
-    out
-}
+/// Read once for all the cases.
+static SHIPPED: LazyLock<Vec<(String, String)>> = LazyLock::new(shipped_scenarios);
 
 /// The byte ranges of the plain numbers in `text` outside comments: a run of digits with its
 /// sign, decimal point and exponent, not part of a name such as `ws1`.
@@ -94,8 +85,7 @@ proptest! {
         file in any::<prop::sample::Index>(),
         picks in prop::collection::vec((any::<prop::sample::Index>(), 0usize..8), 1..4),
     ) {
-        let files = shipped();
-        let (name, text) = &files[file.index(files.len())];
+        let (name, text) = &SHIPPED[file.index(SHIPPED.len())];
         let places = numbers(text);
         let mut chosen: Vec<(Range<usize>, usize)> =
             picks.iter().map(|(i, k)| (places[i.index(places.len())].clone(), *k)).collect();
@@ -113,11 +103,7 @@ proptest! {
             Err(errors) => {
                 prop_assert!(!errors.is_empty());
                 for e in &errors {
-                    prop_assert!(!e.message.is_empty());
-                    if let Origin::File { line, column, span, .. } = &e.origin {
-                        prop_assert!(*line >= 1 && *column >= 1, "{name}: {e:?}");
-                        prop_assert!(span.start <= s.len(), "{name}: {e:?}");
-                    }
+                    assert_located(e, &s);
                 }
             }
             Ok((sc, _)) => {

@@ -1,5 +1,8 @@
 //! The scenario format: errors with locations, overrides, parameters, and hostile input.
 
+mod common;
+
+use common::{assert_located, shipped_scenarios};
 use locodyn::scenario::{self, Origin, Override, ScenarioError};
 use proptest::prelude::*;
 
@@ -201,42 +204,14 @@ fn the_schema_lists_the_top_level_sections() {
 
 #[test]
 fn every_shipped_scenario_is_valid() {
-    let mut n = 0;
-    for dir in [
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios"),
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../benchmarks"),
-    ] {
-        for entry in std::fs::read_dir(dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.extension().is_some_and(|e| e == "toml") {
-                let text = std::fs::read_to_string(&path).unwrap();
-                assert!(
-                    text.starts_with('#'),
-                    "{} needs a comment header",
-                    path.display()
-                );
-                if let Err(e) = scenario::load(&path.display().to_string(), &text, vec![]) {
-                    panic!("{}: {e:?}", path.display());
-                }
-                n += 1;
-            }
+    let shipped = shipped_scenarios();
+    for (path, text) in &shipped {
+        assert!(text.starts_with('#'), "{path} needs a comment header");
+        if let Err(e) = scenario::load(path, text, vec![]) {
+            panic!("{path}: {e:?}");
         }
     }
-    assert!(n >= 10);
-}
-
-fn assert_located(e: &ScenarioError, text: &str) {
-    match &e.origin {
-        Origin::File {
-            line, column, span, ..
-        } => {
-            assert!(*line >= 1 && *column >= 1);
-            assert!(*line <= text.lines().count().max(1) + 1, "{e:?}");
-            assert!(span.start <= text.len(), "{e:?}");
-        }
-        Origin::CommandLine { .. } => {}
-    }
-    assert!(!e.message.is_empty());
+    assert!(shipped.len() >= 10);
 }
 
 proptest! {
