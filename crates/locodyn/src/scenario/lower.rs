@@ -1209,10 +1209,9 @@ fn lower_rail(l: &mut Lower, raw: &RawRail) -> Option<RailCondition> {
     })
 }
 
-/// The most vehicles a train may have. The longest trains run have about 700 wagons. The
-/// implicit solvers' set-up grows with the square of the states (diffsol finds the Jacobian's
-/// pattern with dense columns): heavy_haul_100 with 1000 wagons (about 6000 states) ran 5 s
-/// in 0.86 GB at its peak, and 20 000 wagons asked for 115 GB.
+/// The most vehicles a train may have: more than the longest trains run (about 700 wagons),
+/// and a bound on what a mistyped count can ask for. The set-up and the steps grow linearly
+/// with the states: heavy_haul_100 with 999 wagons (6001 states) runs 5 s in 0.37 s and 17 MB.
 const MAX_VEHICLES: usize = 1000;
 
 /// Parses "N * type", "N x type" or "type".

@@ -3,6 +3,7 @@
 
 pub mod adhesion;
 pub mod controller;
+pub mod dependencies;
 pub mod ledger;
 pub mod run;
 pub mod sparse;

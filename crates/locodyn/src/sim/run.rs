@@ -8,6 +8,7 @@
 //! BDF falls back to order one, see docs/kernel.md). Stop conditions on distance and speed are
 //! roots of diffsol's event function, located to solver precision.
 
+mod equations;
 mod fixed;
 mod rosenbrock;
 
@@ -20,11 +21,13 @@ use diffsol::{
 };
 use num_dual::Dual64;
 
+use self::equations::Equations;
 use super::adhesion::{AdhesionController, AdhesionControllerSpec, AdhesionPlant, AdhesionState};
 use super::controller::{
     Measurements, SlipController, SlipControllerSpec, SpeedController, Transition, VehicleAxle,
     VehicleControl, VehicleControlSpec, VehicleState,
 };
+use super::dependencies::jacobian_entries;
 use super::ledger::EnergyLedger;
 use super::steady::{self, SteadyUnknown};
 use super::system::{Inputs, SignalBuffers, System, V, X};
@@ -793,11 +796,10 @@ enum Adaptive {
 
 /// Builds the ODE problem with matrix type `Mat` and linear solver `Lin` and runs the loop.
 ///
-/// The Jacobian-vector product is exact (forward-mode duals). diffsol finds the Jacobian's
-/// sparsity by probing with NaN directions at the initial state; since a pattern at one point
-/// can miss entries that a branch of the model (a coupler in its slack, a limit not yet
-/// reached) shows only elsewhere, a probe is answered with the union over the system's probe
-/// states ([`System::sparsity_probe_states`]).
+/// The Jacobian-vector product is exact (forward-mode duals). The Jacobian's pattern is the
+/// union of the dependencies over the system's probe states ([`System::sparsity_probe_states`],
+/// [`jacobian_entries`]), since a pattern at one point can miss entries that a branch of the
+/// model (a coupler in its slack, a limit not yet reached) shows only elsewhere.
 fn integrate<Mat, Lin>(
     setup: &Setup,
     ctx: &Loop,
@@ -847,59 +849,44 @@ where
         }
     };
     let probes = sys.sparsity_probe_states(setup.y0);
+    let entries = jacobian_entries(sys, 0.0, &inputs.borrow(), &probes, n, n);
     let stop_distance = sc.stop.distance_m;
     let stop_speed = sc.stop.speed_mps;
     let v0 = setup.y0[V];
     let x_start = setup.x_start;
     let y_init = setup.y0.to_vec();
+    let equations = Equations::<Mat, _, _, _, _>::new(
+        |y: &[f64], t: f64, dy: &mut [f64]| {
+            rhs_count.set(rhs_count.get() + 1);
+            sys.rhs(t, y, &inputs.borrow(), dy);
+        },
+        |y: &[f64], t: f64, v: &[f64], jv: &mut [f64]| {
+            jvp_count.set(jvp_count.get() + 1);
+            jvp(y, t, v, jv);
+        },
+        move |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y_init),
+        move |y: &[f64], _p: &[f64], _t: f64, g: &mut [f64]| {
+            g[0] = stop_distance.map_or(1.0, |d| d - (y[X] - x_start));
+            g[1] = stop_speed.map_or(1.0, |s| {
+                // Orientation so that the start lies on the positive side.
+                if v0 <= s {
+                    s - y[V]
+                } else {
+                    y[V] - s
+                }
+            });
+        },
+        2,
+        n,
+        &entries,
+    )
+    .map_err(|e| SetupError(format!("cannot build the ODE problem: {e}")))?;
     let mut problem = OdeBuilder::<Mat>::new()
         .t0(0.0)
         .h0(sc.solver.initial_step_s)
         .rtol(sc.solver.rtol)
         .atol(setup.atol.clone())
-        .rhs_implicit(
-            |y: &[f64], _p: &[f64], t: f64, dy: &mut [f64]| {
-                rhs_count.set(rhs_count.get() + 1);
-                sys.rhs(t, y, &inputs.borrow(), dy);
-            },
-            |y: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| {
-                jvp_count.set(jvp_count.get() + 1);
-                if v.iter().any(|x| x.is_nan()) {
-                    // A sparsity probe: the union of the patterns over the probe states.
-                    let mut out = vec![0.0; jv.len()];
-                    for p in &probes {
-                        jvp(p, t, v, jv);
-                        for (o, &j) in out.iter_mut().zip(jv.iter()) {
-                            if j.is_nan() {
-                                *o = f64::NAN;
-                            }
-                        }
-                    }
-                    jv.copy_from_slice(&out);
-                } else {
-                    jvp(y, t, v, jv);
-                }
-            },
-        )
-        .init(
-            move |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y_init),
-            n,
-        )
-        .root(
-            move |y: &[f64], _p: &[f64], _t: f64, g: &mut [f64]| {
-                g[0] = stop_distance.map_or(1.0, |d| d - (y[X] - x_start));
-                g[1] = stop_speed.map_or(1.0, |s| {
-                    // Orientation so that the start lies on the positive side.
-                    if v0 <= s {
-                        s - y[V]
-                    } else {
-                        y[V] - s
-                    }
-                });
-            },
-            2,
-        )
-        .build()
+        .build_from_eqn(equations)
         .map_err(|e| SetupError(format!("cannot build the ODE problem: {e}")))?;
     problem.ode_options.max_number_timesteps = sc.solver.max_steps;
     problem.ode_options.max_error_test_failures = 60;

@@ -1,5 +1,8 @@
 //! What several test files share: the shipped scenarios and the check of an error's place.
 
+// Each test file that includes this module uses some of it.
+#![allow(dead_code)]
+
 use locodyn::scenario::{Origin, ScenarioError};
 
 /// The shipped scenarios and benchmarks (`scenarios/*.toml`, `benchmarks/*.toml`) as

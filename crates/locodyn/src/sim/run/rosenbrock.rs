@@ -24,11 +24,10 @@
 
 use std::cell::Cell;
 
-use num_dual::Dual64;
-
 use super::fixed::Stepper;
 use super::{Loop, Setup};
 use crate::real::{DualDirections, Real, DIRECTIONS};
+use crate::sim::dependencies::jacobian_entries;
 use crate::sim::sparse::{Pattern, SparseLu};
 
 /// Every how many renewals the whole Jacobian is evaluated and its constant entries checked
@@ -134,8 +133,8 @@ fn groups(colour: &[Option<usize>], count: usize) -> Vec<Vec<usize>> {
 
 impl ColouredJacobian {
     /// The pattern of ∂f/∂y over the states 0..m (the dynamic states) at the probe states, by
-    /// NaN directions: an entry is in the pattern if a NaN in its column reaches its row. An
-    /// entry varies if it differs between the probe states by more than rounding.
+    /// dependency tracing ([`jacobian_entries`]). An entry varies if it differs between the
+    /// probe states by more than rounding.
     fn new(
         lp: &Loop,
         probes: &[Vec<f64>],
@@ -143,20 +142,7 @@ impl ColouredJacobian {
         yd: &mut [DualDirections],
         dd: &mut [DualDirections],
     ) -> Self {
-        let mut entries = Vec::new();
-        {
-            let n = lp.system.len();
-            let (mut yd, mut dd) = (vec![Dual64::from(0.0); n], vec![Dual64::from(0.0); n]);
-            let inputs = lp.inputs.borrow();
-            for j in 0..m {
-                for p in probes {
-                    seed(&mut yd, p);
-                    yd[j].eps = f64::NAN;
-                    lp.system.rhs(0.0, &yd, &inputs, &mut dd);
-                    entries.extend((0..m).filter(|&i| dd[i].eps.is_nan()).map(|i| (i, j)));
-                }
-            }
-        }
+        let entries = jacobian_entries(lp.system, 0.0, &lp.inputs.borrow(), probes, m, m);
         let pattern = Pattern::new(m, entries);
         let (colour, count) = pattern.colour_columns();
         let colour: Vec<Option<usize>> = colour.into_iter().map(Some).collect();
@@ -346,7 +332,7 @@ impl<'a> Ros2<'a> {
         let jacobian = ColouredJacobian::new(lp, &probes, m, &mut yd, &mut dd);
         setup
             .jvp_count
-            .set(setup.jvp_count.get() + ((m + jacobian.colours.len()) * probes.len()) as u64);
+            .set(setup.jvp_count.get() + (jacobian.colours.len() * probes.len()) as u64);
         let lu = SparseLu::new(&jacobian.pattern);
         Ros2 {
             m,
