@@ -65,6 +65,7 @@ pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
             "curving_yaw_work_j": l.curving_yaw_work_j,
             "residual_j": l.residual_j,
             "gravity_work_plus_potential_change_j": l.gravity_consistency_j,
+            "energy_scale_j": l.energy_scale_j,
         },
         "steps": r.stats.steps,
         "rejected_steps": r.stats.rejected_steps,

@@ -213,3 +213,42 @@ fn the_energy_balance_check_flags_a_ledger_that_does_not_close() {
     let c = check(&load(&text, &[]));
     assert_eq!(c.status, Status::Passed, "{:?}", c.messages);
 }
+
+/// A run of 10 ms from standstill moves picojoules: heavy_haul_100's ledger closes there with
+/// a relative error of 0.2 on a residual of 8e-12 J, far inside the solver's absolute tolerance
+/// on energy (atol 1e-8 times the train's kinetic energy at 10 m/s), and the check passes and
+/// says why. The same residual against a tolerance a million million times tighter warns.
+#[test]
+fn the_energy_balance_check_passes_a_residual_within_the_solvers_tolerance() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/heavy_haul_100.toml"
+    ))
+    .unwrap();
+    let sc = load(&text, &["stop.time=\"10 ms\""]);
+    let r = sim::run(&sc, &mut |_| {}).unwrap();
+    assert!(r.ledger.balance_rel_error > 1e-4, "{:?}", r.ledger);
+    let resolution = sc.solver.atol * r.ledger.energy_scale_j;
+    assert!(
+        r.ledger.residual_j.abs() < 1e-6 * resolution,
+        "{:?}",
+        r.ledger
+    );
+    let check = |sc: &Scenario| {
+        design_checks(sc, &r, &metrics(sc, &r))
+            .into_iter()
+            .find(|c| c.name == "energy_balance")
+            .unwrap()
+    };
+    let c = check(&sc);
+    assert_eq!(c.status, Status::Passed, "{:?}", c.messages);
+    assert!(
+        c.messages[0].contains("within the solver's absolute tolerance on energy"),
+        "{:?}",
+        c.messages
+    );
+    let mut strict = sc.clone();
+    strict.solver.atol = 1e-20;
+    let c = check(&strict);
+    assert_eq!(c.status, Status::Warning, "{:?}", c.messages);
+}

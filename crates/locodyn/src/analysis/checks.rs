@@ -135,9 +135,16 @@ const ENERGY_BALANCE: f64 = 1e-4;
 /// The run's energy ledger: its relative error against [`ENERGY_BALANCE`]. A fixed-step
 /// method that damps a mode numerically, or whose steps overshoot a stiff component, loses
 /// energy the models do not: the ledger is where that shows.
+///
+/// A residual within the solver's absolute tolerance on energy (`solver.atol` times the
+/// ledger's energy scale, the train's kinetic energy at 10 m/s) passes whatever its relative
+/// size: a run of a few milliseconds from standstill moves picojoules, and a residual of a
+/// fraction of them is rounding, not a ledger that does not close.
 fn energy_balance(sc: &Scenario, r: &RunResult) -> Check {
     const NAME: &str = "energy_balance";
     let e = r.ledger.balance_rel_error;
+    let residual = r.ledger.residual_j.abs();
+    let resolution = sc.solver.atol * r.ledger.energy_scale_j;
     let advice = match sc.solver.method {
         crate::scenario::SolverMethod::Ros2 => {
             "; ros2 damps the modes fixed_step_damping names: try ros2_low_damping, a smaller solver.step or an adaptive method"
@@ -151,20 +158,31 @@ fn energy_balance(sc: &Scenario, r: &RunResult) -> Check {
         _ => "; a tighter solver.rtol shows whether the integration is the cause",
     };
     // Also a NaN error (a failed run) warns: no comparison with it holds.
-    let findings = if e <= ENERGY_BALANCE {
-        Vec::new()
-    } else {
-        vec![format!(
-            "the energy ledger closes with a relative error of {e:.1e}, above {ENERGY_BALANCE:e}{advice}"
-        )]
-    };
-    verdict(
-        NAME,
-        findings,
-        format!(
-            "the energy ledger closes with a relative error of {e:.1e}, within {ENERGY_BALANCE:e}"
-        ),
-    )
+    if e <= ENERGY_BALANCE {
+        return verdict(
+            NAME,
+            Vec::new(),
+            format!(
+                "the energy ledger closes with a relative error of {e:.1e}, within {ENERGY_BALANCE:e}"
+            ),
+        );
+    }
+    if residual <= resolution {
+        return verdict(
+            NAME,
+            Vec::new(),
+            format!(
+                "the energy ledger's residual of {residual:.1e} J (a relative error of {e:.1e}) is within the solver's absolute tolerance on energy, {resolution:.1e} J"
+            ),
+        );
+    }
+    Check {
+        name: NAME,
+        status: Status::Warning,
+        messages: vec![format!(
+            "the energy ledger closes with a relative error of {e:.1e}, above {ENERGY_BALANCE:e} (a residual of {residual:.1e} J){advice}"
+        )],
+    }
 }
 
 /// The largest damping ratio the fixed-step Rosenbrock method may add to a mode before the

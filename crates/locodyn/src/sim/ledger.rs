@@ -53,6 +53,9 @@ pub struct EnergyLedger {
     pub residual_j: f64,
     /// |residual| divided by the largest term of the balance.
     pub balance_rel_error: f64,
+    /// The energy scale of the ledger's quadratures [J] ([`System::energy_scale_j`]): their
+    /// absolute tolerance is the solver's atol times it.
+    pub energy_scale_j: f64,
     /// W_gravity + ΔE_pot: the integrated gravity work against the potential energy.
     pub gravity_consistency_j: f64,
 }
@@ -133,6 +136,7 @@ impl EnergyLedger {
                 0.0
             },
             gravity_consistency_j: w_g + dpot,
+            energy_scale_j: system.energy_scale_j(),
         }
     }
 }

@@ -252,6 +252,9 @@ pub struct System {
     n: usize,
     state_names: Vec<String>,
     nominal: Vec<f64>,
+    /// The ledger's energy scale [J]: the train's kinetic energy at 10 m/s, the nominal size of
+    /// every ledger quadrature of the whole train.
+    energy_scale_j: f64,
 }
 
 /// The signals of every axle, as `axle{i}_<name>`: the sum of its wheels' creep forces, their
@@ -534,6 +537,7 @@ impl System {
             electrical,
             state_names,
             nominal,
+            energy_scale_j: energy_scale,
         };
         let names = system.signal_names();
         system.signal_count = names.len();
@@ -748,6 +752,12 @@ impl System {
     /// A magnitude per state: absolute tolerance = atol × nominal.
     pub fn nominal(&self) -> &[f64] {
         &self.nominal
+    }
+
+    /// The ledger's energy scale [J]: the train's kinetic energy at 10 m/s. The solver holds the
+    /// ledger's quadratures to an absolute tolerance of atol times it.
+    pub fn energy_scale_j(&self) -> f64 {
+        self.energy_scale_j
     }
 
     /// The first ledger state: every state from it on is a quadrature of the ledger.
