@@ -728,12 +728,44 @@ fn print_summary(sc: &Scenario, r: &RunResult, out: &Path) {
         );
     }
     println!(
-        "  solver {}: {} steps, {} rhs evaluations, {:.3} s wall, {:.0}x real time",
+        "  solver {}: {} steps, {} rhs evaluations, {:.3} s wall, {}x real time",
         sc.solver.method.name(),
         r.stats.steps,
         r.stats.rhs_evaluations,
         r.wall_time_s,
-        r.final_time_s / r.wall_time_s.max(1e-12)
+        real_time_factor(r.final_time_s / r.wall_time_s.max(1e-12))
     );
     println!("  results in {}", out.display());
+}
+
+/// A real-time factor in whole numbers from 10 on and in two significant digits below, so that
+/// a run slower than real time does not read "0x".
+fn real_time_factor(f: f64) -> String {
+    let decimals = |x: f64| (1.0 - x.log10().floor()).max(0.0) as i32;
+    if !(f > 0.0 && f < 10.0) {
+        return format!("{f:.0}");
+    }
+    let scale = 10f64.powi(decimals(f));
+    let rounded = (f * scale).round() / scale;
+    if rounded >= 10.0 {
+        return format!("{rounded:.0}");
+    }
+    format!("{rounded:.*}", decimals(rounded) as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::real_time_factor;
+
+    #[test]
+    fn real_time_factors_keep_two_significant_digits_below_ten() {
+        let shown: Vec<String> = [1062.4, 48.0, 9.96, 4.2, 1.0, 0.0995, 0.0044, 0.25, 0.0]
+            .into_iter()
+            .map(real_time_factor)
+            .collect();
+        assert_eq!(
+            shown,
+            ["1062", "48", "10", "4.2", "1.0", "0.10", "0.0044", "0.25", "0"]
+        );
+    }
 }
