@@ -10,18 +10,20 @@
 
 mod equations;
 mod fixed;
+mod linear;
 mod rosenbrock;
 
 use std::cell::{Cell, RefCell};
 use std::time::Instant;
 
 use diffsol::{
-    FaerSparseLU, FaerSparseMat, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations,
-    OdeSolverMethod, OdeSolverStopReason, Vector,
+    FaerSparseMat, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverMethod,
+    OdeSolverStopReason, Vector,
 };
 use num_dual::Dual64;
 
 use self::equations::Equations;
+use self::linear::DiagonalPivotLu;
 use super::adhesion::{AdhesionController, AdhesionControllerSpec, AdhesionPlant, AdhesionState};
 use super::controller::{
     Measurements, SlipController, SlipControllerSpec, SpeedController, Transition, VehicleAxle,
@@ -749,7 +751,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
     // Dense LU up to a few dozen states (drives, a locomotive); sparse LU for long trains,
     // whose Jacobian is a chain with a few dense columns.
     let outcome = if n > SPARSE_FROM_STATES {
-        integrate::<FaerSparseMat<f64>, FaerSparseLU<f64>>(&setup, &ctx, &mut book, progress)?
+        integrate::<FaerSparseMat<f64>, DiagonalPivotLu>(&setup, &ctx, &mut book, progress)?
     } else {
         integrate::<NalgebraMat<f64>, NalgebraLU<f64>>(&setup, &ctx, &mut book, progress)?
     };
