@@ -156,6 +156,49 @@ fn a_negative_traction_demand_is_a_located_error() {
     }
 }
 
+/// A scenario built in code is held to the same: a negative demand, VCU force or force limit is
+/// an error of the run's set-up, not a panic in a controller's clamp (the slope seeker's) or a
+/// command silently clamped (the VCU's).
+#[test]
+fn a_negative_traction_demand_built_in_code_is_a_setup_error() {
+    let sd1 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/sd1.toml"
+    ))
+    .unwrap();
+    let slope_seeker = sd1.replace(
+        &sd1[sd1.find("[controllers.wsc]").unwrap()..sd1.find("[solver]").unwrap()],
+        "[controllers.ss]\ntype = \"slope_seeking\"\nsample_period = \"1 ms\"\nmotor = \"motor\"\n\
+         speed_node = \"wheel1\"\nradius = \"0.625 m\"\ntest_amplitude = \"200 N*m\"\n\
+         desired_gradient = \"0.02 s/m\"\n\n",
+    );
+    for (text, name) in [(&sd1, "wsc"), (&slope_seeker, "ss")] {
+        let mut sc = load(text, &["stop.time=\"0.1 s\""]);
+        sc.drives[0].motors[0].torque_nm = -8904.1096;
+        let e = sim::run(&sc, &mut |_| {}).expect_err("a braking demand");
+        assert_eq!(
+            e.0,
+            format!("controller `{name}`: a demand of -8904.1096; a wheel-slip, adhesion or vehicle controller works in traction only (≥ 0)")
+        );
+    }
+    let mut sc = load(START, &["stop.time=\"1 s\""]);
+    let mut vcu = |f: &dyn Fn(&mut scenario::VehicleControlDef)| {
+        for c in &mut sc.controllers {
+            if let scenario::ControllerSpec::Vehicle(d) = c {
+                f(d);
+            }
+        }
+        sim::run(&sc, &mut |_| {}).expect_err("a negative force").0
+    };
+    let e = vcu(&|d| d.force.points[0].1 = -1.0);
+    assert!(e.contains("a force of -1;"), "{e}");
+    let e = vcu(&|d| {
+        d.force.points[0].1 = 1.0;
+        d.max_force = vec![(0.0, f64::NAN)];
+    });
+    assert!(e.contains("a force limit of NaN;"), "{e}");
+}
+
 /// A controller sampled so fast that its samples (each ends an integration segment) could not
 /// be run is an error at its sample period, like an output grid of too many samples.
 #[test]

@@ -618,7 +618,7 @@ impl VehicleControl {
         let sp = &self.spec;
         let ts = sp.sample_period_s;
         let v = self.sensors.ground(y[super::system::V]);
-        let mut f = sp.force.value(t).max(0.0);
+        let mut f = sp.force.value(t);
         if !sp.max_force.is_empty() {
             f = f.min(crate::interp::linear(&sp.max_force, v.abs()));
         }

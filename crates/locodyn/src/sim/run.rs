@@ -365,6 +365,22 @@ impl Controllers {
                 c.spec.follows_demand = true;
             }
         }
+        for c in &slip {
+            traction_values(&c.spec.name, "a demand", [c.spec.demand_nm])?;
+        }
+        for c in &adhesion {
+            traction_values(&c.spec.name, "a demand", [c.spec.demand_nm])?;
+        }
+        for c in &vehicle {
+            let sp = &c.spec;
+            traction_values(&sp.name, "a force", sp.force.points.iter().map(|p| p.1))?;
+            traction_values(&sp.name, "a force limit", sp.max_force.iter().map(|p| p.1))?;
+            traction_values(
+                &sp.name,
+                "a force limit",
+                sp.position_force.iter().map(|p| p.1),
+            )?;
+        }
         let mut driven = vec![false; base.motor_torque_nm.len()];
         for m in slip
             .iter()
@@ -907,6 +923,22 @@ where
             .map(|mut s| ctx.drive(&mut s, book, progress)),
     };
     r.map_err(|e| SetupError(format!("cannot start the solver: {e}")))
+}
+
+/// The traction controllers clamp their commands to [0, demand]: a demand, force or force limit
+/// they act on must be a number ≥ 0 (the scenario reader says so at the value's place; this
+/// holds a scenario built in code to the same).
+fn traction_values(
+    name: &str,
+    what: &str,
+    values: impl IntoIterator<Item = f64>,
+) -> Result<(), SetupError> {
+    match values.into_iter().find(|v| !(v.is_finite() && *v >= 0.0)) {
+        Some(v) => Err(SetupError(format!(
+            "controller `{name}`: {what} of {v}; a wheel-slip, adhesion or vehicle controller works in traction only (≥ 0)"
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// Copies lane 0 of a solver vector into `out`, through `scratch` (a vector of the same kind).
