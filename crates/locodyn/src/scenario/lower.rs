@@ -1245,24 +1245,21 @@ fn lower_train(
     let mut list = Vec::new();
     let mut ok = true;
     for entry in &t.consist {
-        match consist_entry(entry.get()) {
-            Ok((n, _)) if list.len().saturating_add(n) > MAX_VEHICLES => {
+        let entry_total =
+            consist_entry(entry.get()).map(|(n, name)| (n, name, list.len().saturating_add(n)));
+        match entry_total {
+            Ok((_, _, total)) if total > MAX_VEHICLES => {
                 l.err(
                     entry.span(),
                     format!(
-                        "train.consist: this entry makes {} vehicles, more than the {MAX_VEHICLES} \
-                         a train may have",
-                        list.len().saturating_add(n)
+                        "train.consist: this entry makes {total} vehicles, more than the \
+                         {MAX_VEHICLES} a train may have"
                     ),
-                    Some(
-                        "the longest trains run have about 700 wagons; the implicit solvers' \
-                         Jacobian set-up grows with the square of the states"
-                            .into(),
-                    ),
+                    Some("the longest trains run have about 700 wagons".into()),
                 );
                 return None;
             }
-            Ok((n, name)) => match vehicles.get(name) {
+            Ok((n, name, _)) => match vehicles.get(name) {
                 Some(v) => list.extend(std::iter::repeat_n(v.clone(), n)),
                 None => {
                     ok = false;
