@@ -10,7 +10,7 @@
 //! 105 µs a factorisation (`perf record`, 2026-12-18).
 
 use diffsol::{FaerContext, FaerSparseLU, FaerSparseMat, FaerVec, LaError, Matrix, Vector};
-use diffsol_la::{LinearOp, LinearSolver};
+use diffsol_la::{LinearOp, LinearSolver, MatrixCommon};
 
 use crate::sim::sparse::{Pattern, SparseLu};
 
@@ -27,8 +27,8 @@ struct Factors {
     /// diffsol's matrix, which its linear operator fills.
     matrix: FaerSparseMat<f64>,
     lu: SparseLu,
-    /// For each stored value of `matrix`, in its storage order, its place in the pattern's
-    /// row-major values.
+    /// For each stored value of `matrix`, in its storage order (column by column, the order of
+    /// `triplet_iter` and of faer's values), its place in the pattern's row-major values.
     place: Vec<usize>,
     values: Vec<f64>,
 }
@@ -74,9 +74,10 @@ impl LinearSolver<FaerSparseMat<f64>> for DiagonalPivotLu {
             .as_mut()
             .expect("diffsol sets the sparsity before the first linearisation");
         op.matrix_inplace(&mut f.matrix);
-        // The pattern holds the whole diagonal, which the matrix may not store.
+        // The pattern holds the whole diagonal, which the matrix may not store. The stored
+        // values in storage order (one batch), without the copies `triplet_iter` makes.
         f.values.fill(0.0);
-        for (&p, v) in f.place.iter().zip(f.matrix.triplet_iter().1) {
+        for (&p, &v) in f.place.iter().zip(f.matrix.inner()[0].val()) {
             f.values[p] = v;
         }
         self.fell_back = f.lu.factor(&f.values).is_err();
