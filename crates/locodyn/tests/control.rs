@@ -104,6 +104,16 @@ fn noisy_sensors_give_the_same_run_for_the_same_seed() {
     assert!((mean / 0.3 - 1.0).abs() < 0.05, "{mean}");
 }
 
+/// SD1 (`text`) with a slope-seeking controller in place of its wheel-slip controller `wsc`.
+fn with_slope_seeker(text: &str) -> String {
+    text.replace(
+        &text[text.find("[controllers.wsc]").unwrap()..text.find("[solver]").unwrap()],
+        "[controllers.ss]\ntype = \"slope_seeking\"\nsample_period = \"1 ms\"\nmotor = \"motor\"\n\
+         speed_node = \"wheel1\"\nradius = \"0.625 m\"\ntest_amplitude = \"200 N*m\"\n\
+         desired_gradient = \"0.02 s/m\"\n\n",
+    )
+}
+
 /// The traction controllers never get a negative demand: a negative value in the driver's
 /// force schedule, and a negative motor torque that a wheel-slip or adhesion controller without
 /// a `demand` of its own would take as its demand, are errors at their place in the file
@@ -125,12 +135,7 @@ fn a_negative_traction_demand_is_a_located_error() {
     .unwrap();
     let braking = sd1.replace("torque = \"8904.1096 N*m\"", "torque = \"-8904.1096 N*m\"");
     assert_ne!(braking, sd1);
-    let slope_seeker = braking.replace(
-        &braking[braking.find("[controllers.wsc]").unwrap()..braking.find("[solver]").unwrap()],
-        "[controllers.ss]\ntype = \"slope_seeking\"\nsample_period = \"1 ms\"\nmotor = \"motor\"\n\
-         speed_node = \"wheel1\"\nradius = \"0.625 m\"\ntest_amplitude = \"200 N*m\"\n\
-         desired_gradient = \"0.02 s/m\"\n\n",
-    );
+    let slope_seeker = with_slope_seeker(&braking);
     for (text, name) in [(&braking, "wsc"), (&slope_seeker, "ss")] {
         let e = single_error(text, &[]);
         let msg = &e.message;
@@ -166,12 +171,7 @@ fn a_negative_traction_demand_built_in_code_is_a_setup_error() {
         "/../../benchmarks/sd1.toml"
     ))
     .unwrap();
-    let slope_seeker = sd1.replace(
-        &sd1[sd1.find("[controllers.wsc]").unwrap()..sd1.find("[solver]").unwrap()],
-        "[controllers.ss]\ntype = \"slope_seeking\"\nsample_period = \"1 ms\"\nmotor = \"motor\"\n\
-         speed_node = \"wheel1\"\nradius = \"0.625 m\"\ntest_amplitude = \"200 N*m\"\n\
-         desired_gradient = \"0.02 s/m\"\n\n",
-    );
+    let slope_seeker = with_slope_seeker(&sd1);
     for (text, name) in [(&sd1, "wsc"), (&slope_seeker, "ss")] {
         let mut sc = load(text, &["stop.time=\"0.1 s\""]);
         sc.drives[0].motors[0].torque_nm = -8904.1096;

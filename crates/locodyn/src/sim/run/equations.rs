@@ -82,15 +82,6 @@ where
     }
 }
 
-/// The right-hand side as an operator (a view of the equations).
-pub(super) struct Rhs<'a, M, F, G, I, R>(&'a Equations<M, F, G, I, R>)
-where
-    M: Matrix<T = f64>,
-    F: Fn(&[f64], f64, &mut [f64]),
-    G: Fn(&[f64], f64, &[f64], &mut [f64]),
-    I: Fn(&[f64], f64, &mut [f64]),
-    R: Fn(&[f64], &[f64], f64, &mut [f64]);
-
 impl<M, F, G, I, R> Op for Equations<M, F, G, I, R>
 where
     M: Matrix<T = f64>,
@@ -117,33 +108,8 @@ where
     }
 }
 
-impl<M, F, G, I, R> Op for Rhs<'_, M, F, G, I, R>
-where
-    M: Matrix<T = f64>,
-    F: Fn(&[f64], f64, &mut [f64]),
-    G: Fn(&[f64], f64, &[f64], &mut [f64]),
-    I: Fn(&[f64], f64, &mut [f64]),
-    R: Fn(&[f64], &[f64], f64, &mut [f64]),
-{
-    type T = M::T;
-    type V = M::V;
-    type M = M;
-    type C = M::C;
-    fn nstates(&self) -> usize {
-        self.0.n
-    }
-    fn nout(&self) -> usize {
-        self.0.n
-    }
-    fn nparams(&self) -> usize {
-        0
-    }
-    fn context(&self) -> &M::C {
-        &self.0.ctx
-    }
-}
-
-impl<M, F, G, I, R> NonLinearOp for Rhs<'_, M, F, G, I, R>
+/// The right-hand side: diffsol takes the equations themselves as its operator.
+impl<M, F, G, I, R> NonLinearOp for Equations<M, F, G, I, R>
 where
     M: Matrix<T = f64>,
     F: Fn(&[f64], f64, &mut [f64]),
@@ -152,11 +118,11 @@ where
     R: Fn(&[f64], &[f64], f64, &mut [f64]),
 {
     fn call_inplace(&self, x: &M::V, t: f64, y: &mut M::V) {
-        y.for_each_batch_host([x], |y, [x], _| (self.0.rhs)(x, t, y));
+        y.for_each_batch_host([x], |y, [x], _| (self.rhs)(x, t, y));
     }
 }
 
-impl<M, F, G, I, R> NonLinearOpJacobian for Rhs<'_, M, F, G, I, R>
+impl<M, F, G, I, R> NonLinearOpJacobian for Equations<M, F, G, I, R>
 where
     M: Matrix<T = f64>,
     F: Fn(&[f64], f64, &mut [f64]),
@@ -165,18 +131,18 @@ where
     R: Fn(&[f64], &[f64], f64, &mut [f64]),
 {
     fn jac_mul_inplace(&self, x: &M::V, t: f64, v: &M::V, y: &mut M::V) {
-        y.for_each_batch_host([x, v], |y, [x, v], _| (self.0.jvp)(x, t, v, y));
+        y.for_each_batch_host([x, v], |y, [x, v], _| (self.jvp)(x, t, v, y));
     }
 
     fn jacobian_inplace(&self, x: &M::V, t: f64, y: &mut M) {
-        match &self.0.coloring {
+        match &self.coloring {
             Some(coloring) => coloring.jacobian_inplace(self, x, t, y),
             None => self._default_jacobian_inplace(x, t, y),
         }
     }
 
     fn jacobian_sparsity(&self) -> Option<M::Sparsity> {
-        self.0.sparsity.clone()
+        self.sparsity.clone()
     }
 }
 
@@ -188,7 +154,7 @@ where
     I: Fn(&[f64], f64, &mut [f64]),
     R: Fn(&[f64], &[f64], f64, &mut [f64]),
 {
-    type Rhs = Rhs<'a, M, F, G, I, R>;
+    type Rhs = &'a Self;
     type Mass = ParameterisedOp<'a, UnitCallable<M>>;
     type Init = ParameterisedOp<'a, ConstantClosure<M, I>>;
     type Root = ParameterisedOp<'a, ClosureNoJac<M, R>>;
@@ -204,8 +170,8 @@ where
     I: Fn(&[f64], f64, &mut [f64]),
     R: Fn(&[f64], &[f64], f64, &mut [f64]),
 {
-    fn rhs(&self) -> Rhs<'_, M, F, G, I, R> {
-        Rhs(self)
+    fn rhs(&self) -> &Self {
+        self
     }
 
     fn mass(&self) -> Option<ParameterisedOp<'_, UnitCallable<M>>> {
