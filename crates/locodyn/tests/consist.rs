@@ -275,3 +275,35 @@ fn hundred_wagon_ledger_closes() {
     assert!(l.coupler_work_j > 0.0);
     assert!(l.gravity_consistency_j.abs() < 1e-6 * l.traction_work_j);
 }
+
+/// A steady start of a train too long for the dense steady-state solve is an error that says
+/// what to do instead, at once: heavy_haul_100 with 999 wagons (2000 unknowns) took more than
+/// ten minutes before the limit, with 600 wagons (1202) a minute.
+#[test]
+fn a_steady_start_of_a_very_long_train_is_an_error_not_a_wait() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/heavy_haul_100.toml"
+    ))
+    .unwrap();
+    let sc = load(
+        &text,
+        &[
+            "train.consist=[\"loco\", \"600 * wagon\"]",
+            "solver.initialisation=\"steady\"",
+            "train.initial_speed=\"20 km/h\"",
+            "stop.time=\"0.1 s\"",
+        ],
+    );
+    let e = sim::run(&sc, &mut |_| {}).expect_err("too many unknowns");
+    assert!(
+        e.0.starts_with("steady-state initialisation: the steady-state solve has 1202 unknowns, more than the 1000"),
+        "{}",
+        e.0
+    );
+    assert!(
+        e.0.contains("`solver.initialisation = \"given\"`"),
+        "{}",
+        e.0
+    );
+}

@@ -48,6 +48,7 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
         SteadyUnknown::Speed => z.push(y0[V].max(1.0)),
         SteadyUnknown::Nothing => {}
     }
+    within_dense_limit(n)?;
     let mut y = y0.to_vec();
     let mut dy = vec![0.0; system.len()];
     let mut residual = |z: &[f64], r: &mut [f64]| {
@@ -83,6 +84,24 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
             }
         )),
     }
+}
+
+/// The most unknowns the dense Gauss-Newton solve takes. Each iteration takes 2 n residuals
+/// (central differences) and an SVD of n³ work: heavy_haul_100 started steadily at 20 km/h
+/// with 400 wagons (802 unknowns) took 8 s, with 600 (1202) 63 s, with 999 (2000) more than
+/// 10 min (2026-12-18).
+const MAX_DENSE_UNKNOWNS: usize = 1000;
+
+/// An error for a solve too large for the dense steps, with what to do instead.
+fn within_dense_limit(n: usize) -> Result<(), String> {
+    if n <= MAX_DENSE_UNKNOWNS {
+        return Ok(());
+    }
+    Err(format!(
+        "the steady-state solve has {n} unknowns, more than the {MAX_DENSE_UNKNOWNS} its dense \
+         least-squares steps take in reasonable time (their work grows with the cube of the \
+         unknowns); start this train from given states (`solver.initialisation = \"given\"`)"
+    ))
 }
 
 /// Damped Gauss-Newton on the m residuals of z (SVD least-squares steps, central differences):
@@ -253,6 +272,7 @@ pub fn solve_held(
     };
     let nominal = system.nominal();
     let n = free.len() + 2;
+    within_dense_limit(n)?;
     let mut z: Vec<f64> = free.iter().map(|&i| y0[i]).collect();
     z.push(1.0);
     z.push(0.0);
