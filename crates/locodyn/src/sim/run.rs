@@ -855,17 +855,6 @@ where
     let jvp_count = setup.jvp_count;
     let dual_y = RefCell::new(vec![Dual64::from(0.0); n]);
     let dual_dy = RefCell::new(vec![Dual64::from(0.0); n]);
-    let jvp = |y: &[f64], t: f64, v: &[f64], jv: &mut [f64]| {
-        let mut yd = dual_y.borrow_mut();
-        let mut dyd = dual_dy.borrow_mut();
-        for ((d, &a), &b) in yd.iter_mut().zip(y).zip(v) {
-            *d = Dual64::new(a, b);
-        }
-        sys.rhs(t, &yd, &inputs.borrow(), &mut dyd);
-        for (o, d) in jv.iter_mut().zip(dyd.iter()) {
-            *o = d.eps;
-        }
-    };
     let probes = sys.sparsity_probe_states(setup.y0);
     let entries = jacobian_entries(sys, 0.0, &inputs.borrow(), &probes, n, n);
     let stop_distance = sc.stop.distance_m;
@@ -880,7 +869,15 @@ where
         },
         |y: &[f64], t: f64, v: &[f64], jv: &mut [f64]| {
             jvp_count.set(jvp_count.get() + 1);
-            jvp(y, t, v, jv);
+            let mut yd = dual_y.borrow_mut();
+            let mut dyd = dual_dy.borrow_mut();
+            for ((d, &a), &b) in yd.iter_mut().zip(y).zip(v) {
+                *d = Dual64::new(a, b);
+            }
+            sys.rhs(t, &yd, &inputs.borrow(), &mut dyd);
+            for (o, d) in jv.iter_mut().zip(dyd.iter()) {
+                *o = d.eps;
+            }
         },
         move |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y_init),
         move |y: &[f64], _p: &[f64], _t: f64, g: &mut [f64]| {
