@@ -554,14 +554,14 @@ fn print_modes(m: &locodyn::analysis::modes::Modes, json: bool) {
             x.frequency_hz,
             x.undamped_frequency_hz,
             x.damping_ratio,
-            x.dominant.join(", ")
+            locodyn::analysis::modes::listed(&x.dominant)
         );
     }
     for x in &m.real_modes {
         println!(
             "real mode lambda = {:.4} 1/s  {}",
             x.eigenvalue,
-            x.dominant.join(", ")
+            locodyn::analysis::modes::listed(&x.dominant)
         );
     }
 }

@@ -258,7 +258,7 @@ fn fixed_step_damping(sc: &Scenario, all: &Result<modes::Modes, String>) -> Chec
                 h * 1e3,
                 frequency_hz,
                 zeta,
-                dominant.join(", "),
+                modes::listed(&dominant),
                 lo * 1e3
             ));
         }
@@ -315,7 +315,7 @@ fn fixed_step_stability(sc: &Scenario, all: &Result<modes::Modes, String>) -> Ch
             status: Status::Warning,
             messages: vec![format!(
                 "at the initial state the mode with |λ| = {lam:.0} 1/s ({}) gives |λ h| = {:.1} with solver.step = {} ms, outside RK4's stability (2.78): use solver.step ≤ {:.3} ms or an implicit method (tr_bdf2)",
-                dominant.join(", "),
+                modes::listed(dominant),
                 lam * h,
                 h * 1e3,
                 RK4_BOUND / lam * 1e3
@@ -385,7 +385,7 @@ fn matching(
                         "controller `{name}` cycles at {fc:.2} Hz; {} {f:.2} Hz lies within {:.0} % of the drive mode at {fm:.2} Hz ({})",
                         ["its cycle", "its 2nd harmonic", "its 3rd harmonic"][h - 1],
                         100.0 * c.matching_tolerance,
-                        dominant.join(", ")
+                        modes::listed(dominant)
                     ));
                 }
             }
@@ -424,7 +424,7 @@ fn corrugation(
             format!(
                 "at the running speed {:.1} km/h the drive mode at {f:.2} Hz ({}) has a wavelength of {:.1} mm, inside the corrugation band {:.0}-{:.0} mm",
                 3.6 * v,
-                dominant.join(", "),
+                modes::listed(dominant),
                 1e3 * v / f,
                 1e3 * w_lo,
                 1e3 * w_hi

@@ -3,15 +3,15 @@
 //! The Jacobian is exact: one dual-number evaluation of the right-hand side per state (the
 //! same model the integrator runs, contact slope dF/dw included, so a falling adhesion curve
 //! shows up as negative damping). The position x and the energy-ledger quadratures are left out
-//! (they do not feed back). Eigenvalues from nalgebra's real Schur form; each eigenvector by
-//! inverse iteration with the complex shift λ(1 + 1e-10), to name the dominant states.
+//! (they do not feed back). Eigenvalues and eigenvectors from one real Schur decomposition
+//! (faer), the eigenvectors to name the dominant states.
 //!
 //! For an eigenvalue λ: damped frequency |Im λ|/2π, undamped frequency |λ|/2π, damping ratio
 //! −Re λ/|λ|. Oscillatory modes (Im λ > 0, one of each pair) are sorted by frequency; real modes
 //! are listed apart; modes with |λ| below 1e-9 of the largest are neutral or rigid-body modes
 //! and are left out.
 
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{Complex, DMatrix};
 use num_dual::Dual64;
 
 use crate::sim::system::{Inputs, System, X};
@@ -64,33 +64,19 @@ pub fn dynamic_states(system: &System) -> Vec<usize> {
     (0..ledger).filter(|&i| i != X).collect()
 }
 
-fn eigenvector(a: &DMatrix<f64>, lambda: Complex<f64>) -> Option<DVector<Complex<f64>>> {
-    let n = a.nrows();
-    let shift = lambda * (1.0 + 1e-10) + Complex::new(1e-12, 1e-12);
-    let mut m: DMatrix<Complex<f64>> = a.map(|x| Complex::new(x, 0.0));
-    for i in 0..n {
-        m[(i, i)] -= shift;
-    }
-    let lu = m.lu();
-    let mut v = DVector::from_element(n, Complex::new(1.0, 0.3));
-    for _ in 0..3 {
-        v = lu.solve(&v)?;
-        let norm = v.norm();
-        if !(norm.is_finite() && norm > 0.0) {
-            return None;
-        }
-        v /= Complex::new(norm, 0.0);
-    }
-    Some(v)
-}
-
 /// The states holding at least 30 % of the largest share of the mode's energy, largest first
 /// (energy ½ w |v_i|² with w = J for a node speed, k for a twist, M_e for the train speed).
-fn dominant(system: &System, keep: &[usize], v: &DVector<Complex<f64>>) -> Vec<String> {
+///
+/// `v` holds the eigenvector's real part in its first column and, for a complex eigenvalue,
+/// its imaginary part in the second (faer's layout of a conjugate pair).
+fn dominant(system: &System, keep: &[usize], v: faer::MatRef<'_, f64>) -> Vec<String> {
     let mags: Vec<f64> = keep
         .iter()
         .enumerate()
-        .map(|(r, &i)| 0.5 * system.energy_weight(i) * v[r].norm_sqr())
+        .map(|(r, &i)| {
+            let norm_sqr: f64 = (0..v.ncols()).map(|c| v[(r, c)].powi(2)).sum();
+            0.5 * system.energy_weight(i) * norm_sqr
+        })
         .collect();
     let max = mags.iter().copied().fold(0.0, f64::max);
     let mut idx: Vec<usize> = (0..keep.len()).filter(|&r| mags[r] >= 0.3 * max).collect();
@@ -98,6 +84,20 @@ fn dominant(system: &System, keep: &[usize], v: &DVector<Complex<f64>>) -> Vec<S
     idx.iter()
         .map(|&r| system.state_names()[keep[r]].clone())
         .collect()
+}
+
+/// How many of a mode's dominant states a message names: a train's collective modes hold
+/// shares of every vehicle's speed.
+const LISTED_STATES: usize = 6;
+
+/// The dominant states for a message: the first [`LISTED_STATES`] (largest shares first), then
+/// how many more there are.
+pub fn listed(states: &[String]) -> String {
+    let shown = states[..states.len().min(LISTED_STATES)].join(", ");
+    match states.len().saturating_sub(LISTED_STATES) {
+        0 => shown,
+        more => format!("{shown} and {more} more"),
+    }
 }
 
 /// The eigenvalues of a real square matrix by faer's Francis double-shift QR (Hessenberg
@@ -111,6 +111,15 @@ fn dominant(system: &System, keep: &[usize], v: &DVector<Complex<f64>>) -> Vec<S
 /// mass 333.30003 t (its six identical drives give pairs of nearly equal eigenvalues) hung the
 /// run's summary there.
 pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    decompose(a, false).map(|(values, _)| values)
+}
+
+/// The eigenvalues as [`eigenvalues`] finds them and, with `vectors`, the right eigenvectors
+/// from the same Schur form (back substitution in it, then the Schur vectors; O(n³) in all).
+/// Column j of the vectors belongs to eigenvalue j where that is real; for a conjugate pair at
+/// j and j + 1 (imaginary part positive at j) columns j and j + 1 hold the real and imaginary
+/// parts of the eigenvector of eigenvalue j.
+fn decompose(a: &DMatrix<f64>, vectors: bool) -> Option<(Vec<Complex<f64>>, faer::Mat<f64>)> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
     let n = a.nrows();
@@ -120,10 +129,15 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     let params = faer::Spec::new(params);
     let mut re = faer::diag::Diag::<f64>::zeros(n);
     let mut im = faer::diag::Diag::<f64>::zeros(n);
+    let (compute, mut right) = if vectors {
+        (ComputeEigenvectors::Yes, faer::Mat::<f64>::zeros(n, n))
+    } else {
+        (ComputeEigenvectors::No, faer::Mat::<f64>::zeros(0, 0))
+    };
     let mut buffer = MemBuffer::new(evd::evd_scratch::<f64>(
         n,
         ComputeEigenvectors::No,
-        ComputeEigenvectors::No,
+        compute,
         faer::Par::Seq,
         params,
     ));
@@ -132,38 +146,46 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
         re.as_mut(),
         im.as_mut(),
         None,
-        None,
+        vectors.then(|| right.as_mut()),
         faer::Par::Seq,
         MemStack::new(&mut buffer),
         params,
     )
     .ok()?;
-    Some(
-        re.column_vector()
-            .iter()
-            .zip(im.column_vector().iter())
-            .map(|(&r, &i)| Complex::new(r, i))
-            .collect(),
-    )
+    let values = re
+        .column_vector()
+        .iter()
+        .zip(im.column_vector().iter())
+        .map(|(&r, &i)| Complex::new(r, i))
+        .collect();
+    Some((values, right))
 }
 
 /// The modes of the system linearised at state y with the given (frozen) inputs.
 pub fn modes(system: &System, y: &[f64], inputs: &Inputs) -> Modes {
     let keep = dynamic_states(system);
     let a = jacobian(system, y, inputs, &keep);
-    let eig = eigenvalues(&a).unwrap_or_default();
+    let (eig, vectors) =
+        decompose(&a, true).unwrap_or_else(|| (Vec::new(), faer::Mat::zeros(0, 0)));
     let largest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
     let mut modes = Vec::new();
     let mut real_modes = Vec::new();
-    for l in eig.iter() {
+    for (j, l) in eig.iter().enumerate() {
         let mag = l.norm();
-        if mag <= 1e-9 * largest {
+        let near_real = l.im.abs() <= 1e-9 * mag;
+        // One of each oscillatory pair (a nearly real pair counts as two real modes).
+        if mag <= 1e-9 * largest || (l.im < 0.0 && !near_real) {
             continue;
         }
-        let dom = eigenvector(&a, *l)
-            .map(|v| dominant(system, &keep, &v))
-            .unwrap_or_default();
-        if l.im.abs() <= 1e-9 * mag {
+        // faer stores a pair at j, j + 1, the one with Im > 0 first; the other's eigenvector
+        // is the conjugate, of the same magnitudes.
+        let (first, columns) = match j.checked_sub(1) {
+            Some(before) if l.im < 0.0 => (before, 2),
+            _ if l.im > 0.0 => (j, 2),
+            _ => (j, 1),
+        };
+        let dom = dominant(system, &keep, vectors.subcols(first, columns));
+        if near_real {
             real_modes.push(RealMode {
                 eigenvalue: l.re,
                 dominant: dom,
@@ -229,6 +251,71 @@ mod tests {
     /// above the 75 where faer's default takes the blocked QR): the coupling ε splits the
     /// repeated pairs by at most 2ε, so every eigenvalue lies within 2ε of −a ± i w; their
     /// sum is the trace.
+    /// Every eigenvector of the decomposition solves A v = λ v: a non-normal matrix with real
+    /// and complex eigenvalues (an upper Hessenberg band with couplings both ways).
+    #[test]
+    fn the_eigenvectors_solve_the_eigenproblem() {
+        let n = 120;
+        let a = DMatrix::<f64>::from_fn(n, n, |i, j| {
+            let (x, y) = (i as f64, j as f64);
+            match j as i64 - i as i64 {
+                -1 => 1.0 + 0.1 * x,
+                0 => -1.0 - 0.05 * x,
+                1 => -40.0 * (0.3 * x).sin(),
+                2 => 0.7 * (y * 0.11).cos(),
+                _ => 0.0,
+            }
+        });
+        let (values, vectors) = decompose(&a, true).expect("converges");
+        let complex = values.iter().filter(|l| l.im != 0.0).count();
+        assert!(
+            complex >= 20 && complex < n,
+            "{complex} complex eigenvalues"
+        );
+        let norm_a = a.norm();
+        let mut j = 0;
+        while j < n {
+            let l = values[j];
+            let columns = if l.im == 0.0 { 1 } else { 2 };
+            let v: Vec<Complex<f64>> = (0..n)
+                .map(|r| {
+                    let im = if columns == 2 {
+                        vectors[(r, j + 1)]
+                    } else {
+                        0.0
+                    };
+                    Complex::new(vectors[(r, j)], im)
+                })
+                .collect();
+            let norm_v = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+            let residual = (0..n)
+                .map(|r| {
+                    let av: Complex<f64> = (0..n).map(|c| v[c] * a[(r, c)]).sum();
+                    (av - l * v[r]).norm_sqr()
+                })
+                .sum::<f64>()
+                .sqrt();
+            assert!(residual <= 1e-10 * norm_a * norm_v, "λ = {l}: {residual}");
+            j += columns;
+        }
+    }
+
+    #[test]
+    fn a_long_list_of_states_is_cut_with_its_count() {
+        let states: Vec<String> = (1..=9).map(|k| format!("vehicle{k}_speed_mps")).collect();
+        assert_eq!(
+            listed(&states[..2]),
+            "vehicle1_speed_mps, vehicle2_speed_mps"
+        );
+        assert_eq!(listed(&states[..6]).matches(", ").count(), 5);
+        assert_eq!(
+            listed(&states),
+            "vehicle1_speed_mps, vehicle2_speed_mps, vehicle3_speed_mps, vehicle4_speed_mps, \
+             vehicle5_speed_mps, vehicle6_speed_mps and 3 more"
+        );
+        assert_eq!(listed(&[]), "");
+    }
+
     #[test]
     fn repeated_pairs_are_found() {
         let (blocks, a_re, w, eps) = (45, 2.0, 100.0, 1e-3);
