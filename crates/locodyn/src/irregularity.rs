@@ -133,8 +133,16 @@ pub enum IrregularityError {
     EmptyBand,
     /// The spacing does not resolve the shortest wavelength (Nyquist).
     SpacingTooCoarse,
+    /// The record would have more than [`MAX_SAMPLES`] samples (its length over its spacing).
+    TooManySamples(f64),
     BadArguments,
 }
+
+/// The most samples a record takes: 4 194 304, 1049 km at the default spacing of 0.25 m. Its
+/// three profiles and positions then take 128 MB; a length or spacing mistyped by a few
+/// orders of magnitude would otherwise ask for gigabytes (1e5 km at 0.25 m: 13 GB) or more
+/// than there is.
+pub const MAX_SAMPLES: usize = 1 << 22;
 
 impl std::fmt::Display for IrregularityError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -146,6 +154,11 @@ impl std::fmt::Display for IrregularityError {
             IrregularityError::SpacingTooCoarse => {
                 write!(f, "the spacing must be below half the shortest wavelength")
             }
+            IrregularityError::TooManySamples(n) => write!(
+                f,
+                "the record's length over its spacing is {n:.3e} samples, more than the \
+                 {MAX_SAMPLES} a record takes: shorten it or widen the spacing"
+            ),
             IrregularityError::BadArguments => write!(
                 f,
                 "length, spacing and wavelengths must be positive, the band ordered"
@@ -173,7 +186,11 @@ pub fn generate(
     if spacing_m >= 0.5 * min_wavelength_m {
         return Err(IrregularityError::SpacingTooCoarse);
     }
-    let n = (length_m / spacing_m).round() as usize;
+    let samples = (length_m / spacing_m).round();
+    if samples > MAX_SAMPLES as f64 {
+        return Err(IrregularityError::TooManySamples(samples));
+    }
+    let n = samples as usize;
     let big_l = n as f64 * spacing_m;
     let dw = 2.0 * std::f64::consts::PI / big_l;
     let (w_lo, w_hi) = (
@@ -292,5 +309,26 @@ mod tests {
             generate(c, -1.0, 0.25, 1.524, 304.8, 1),
             Err(IrregularityError::BadArguments)
         );
+    }
+
+    /// A mistyped length or spacing is an error at once, not gigabytes: 1e8 m at 0.25 m (a
+    /// "2 km" typed as "100000 km" asked for 13 GB), 2 km at 1 nm, and one sample too many.
+    #[test]
+    fn a_record_of_too_many_samples_is_an_error() {
+        let c = FRA_CLASSES[4];
+        for (length_m, spacing_m) in [(1e8, 0.25), (2000.0, 1e-9), (1e300, 1e-300)] {
+            assert!(matches!(
+                generate(c, length_m, spacing_m, 1.524, 304.8, 1),
+                Err(IrregularityError::TooManySamples(_))
+            ));
+        }
+        let spacing_m = 0.25;
+        let limit_m = MAX_SAMPLES as f64 * spacing_m;
+        assert_eq!(
+            generate(c, limit_m + spacing_m, spacing_m, 1.524, 304.8, 1),
+            Err(IrregularityError::TooManySamples(MAX_SAMPLES as f64 + 1.0))
+        );
+        let longest = generate(c, limit_m, spacing_m, 1.524, 304.8, 1).expect("at the limit");
+        assert_eq!(longest.vertical_m.len(), MAX_SAMPLES);
     }
 }

@@ -334,3 +334,32 @@ fn a_curve_needs_at_least_two_speed_steps() {
     let e = single_error(BASE, &["curve.max_speed=0.1 km/h"]);
     assert!(e.message.contains("at least two steps"), "{}", e.message);
 }
+
+/// An irregularity record mistyped a few orders of magnitude too long is an error at its
+/// length, before anything is generated ("2 km" as "100000 km" asked for 13 GB).
+#[test]
+fn an_irregularity_record_of_too_many_samples_is_a_located_error() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/wu_starting.toml"
+    );
+    let shipped = std::fs::read_to_string(path).unwrap();
+    let text = shipped.replace("length = \"2 km\" }", "length = \"100000 km\" }");
+    assert_ne!(text, shipped);
+    let mut e = scenario::load(path, &text, vec![]).expect_err("must fail");
+    assert_eq!(e.len(), 1, "{e:?}");
+    let e = e.remove(0);
+    assert!(
+        e.message.starts_with("track.irregularity: "),
+        "{}",
+        e.message
+    );
+    assert!(e.message.contains("4.000e8 samples"), "{}", e.message);
+    let (row, line) = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.starts_with("irregularity = "))
+        .unwrap();
+    let column = line.find("\"100000 km\"").unwrap() + 1;
+    assert_eq!(line_col(&e), (row + 1, column));
+}
