@@ -1,4 +1,5 @@
-//! Small text helpers shared by the parsers: edit distance and nearest-name suggestions.
+//! Small text helpers shared by the parsers: edit distance, nearest-name suggestions and
+//! numbers in messages.
 
 /// Levenshtein distance between two strings, counted in characters.
 pub fn edit_distance(a: &str, b: &str) -> usize {
@@ -40,6 +41,16 @@ where
         .map(|(_, _, c)| c)
 }
 
+/// A number for a message as a user would write it: plain where that is short (1e-4 ≤ |x| <
+/// 1e7, and 0), else in exponent form (`1e30`, not its 31 digits).
+pub fn number(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e7).contains(&x.abs()) || !x.is_finite() {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -59,5 +70,16 @@ mod tests {
         assert_eq!(nearest("zzzzzz", keys, 2), None);
         // Ties go to the longer common prefix.
         assert_eq!(nearest("v_kmh", ["x_m", "v_mps"], 3), Some("v_mps"));
+    }
+
+    #[test]
+    fn numbers_are_plain_where_short_and_in_exponent_form_else() {
+        assert_eq!(number(10.0), "10");
+        assert_eq!(number(0.0), "0");
+        assert_eq!(number(-2.5e-3), "-0.0025");
+        assert_eq!(number(1e6), "1000000");
+        assert_eq!(number(1e30), "1e30");
+        assert_eq!(number(1.5e-9), "1.5e-9");
+        assert_eq!(number(f64::INFINITY), "inf");
     }
 }

@@ -2638,7 +2638,10 @@ fn sample_count(l: &mut Lower, field: &str, dt: f64, t: f64, at: Option<Range<us
     if t / dt > MAX_SAMPLES {
         l.err(
             at.unwrap_or(0..0),
-            format!("{field} = {dt:.3e} s gives more than {MAX_SAMPLES:e} samples over stop.time = {t} s"),
+            format!(
+                "{field} = {dt:.3e} s gives more than {MAX_SAMPLES:e} samples over stop.time = {} s",
+                crate::text::number(t)
+            ),
             None,
         );
     }
