@@ -277,27 +277,26 @@ fn hundred_wagon_ledger_closes() {
 }
 
 /// A steady start of a train too long for the dense steady-state solve is an error that says
-/// what to do instead, at once: heavy_haul_100 with 999 wagons (2000 unknowns) took more than
-/// ten minutes before the limit, with 600 wagons (1202) a minute.
+/// what to do instead, at once: seed 002's start (six drives with vertical models) with 999
+/// wagons has 2124 unknowns (heavy_haul_100's 999 wagons, 2000, take 48 s).
 #[test]
 fn a_steady_start_of_a_very_long_train_is_an_error_not_a_wait() {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/heavy_haul_100.toml"
+        "/../../scenarios/wu_starting.toml"
     ))
     .unwrap();
     let sc = load(
         &text,
         &[
-            "train.consist=[\"loco\", \"600 * wagon\"]",
+            "train.consist=[\"loco\", \"999 * wagon\"]",
             "solver.initialisation=\"steady\"",
-            "train.initial_speed=\"20 km/h\"",
             "stop.time=\"0.1 s\"",
         ],
     );
     let e = sim::run(&sc, &mut |_| {}).expect_err("too many unknowns");
     assert!(
-        e.0.starts_with("steady-state initialisation: the steady-state solve has 1202 unknowns, more than the 1000"),
+        e.0.starts_with("steady-state initialisation: the steady-state solve has 2124 unknowns, more than the 2000"),
         "{}",
         e.0
     );

@@ -86,11 +86,12 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
     }
 }
 
-/// The most unknowns the dense Gauss-Newton solve takes. Each iteration takes 2 n residuals
-/// (central differences) and an SVD of n³ work: heavy_haul_100 started steadily at 20 km/h
-/// with 400 wagons (802 unknowns) took 8 s, with 600 (1202) 63 s, with 999 (2000) more than
-/// 10 min (2026-12-18).
-const MAX_DENSE_UNKNOWNS: usize = 1000;
+/// The most unknowns the dense Gauss-Newton solve takes: a locomotive without drives and 999
+/// wagons (2000 unknowns). Each iteration takes 2 n residuals (central differences) and an
+/// SVD of n³ work: heavy_haul_100 started steadily at 20 km/h took 3.2 s with 400 wagons (802
+/// unknowns), 11 s with 600 (1202) and 48 s with 999 (2000); with nalgebra's SVD, before
+/// faer's, 8 s, 63 s and more than 10 min (2026-12-18).
+const MAX_DENSE_UNKNOWNS: usize = 2000;
 
 /// An error for a solve too large for the dense steps, with what to do instead.
 fn within_dense_limit(n: usize) -> Result<(), String> {
@@ -210,24 +211,59 @@ fn finish(
     })
 }
 
-/// Solves J x = r (J m × n, row-major, m ≥ n) in the least-squares sense by nalgebra's SVD;
-/// None if J is not finite or the SVD does not converge in 100 n of its implicit-shift
-/// iterations, where it needs a few per singular value (without the bound the SVD of a
-/// Jacobian with entries near 1e300, a gear ratio of 1e-300, never returned).
+/// Solves J x = r (J m × n, row-major, m ≥ n) in the least-squares sense by faer's thin SVD,
+/// singular values below 1e-12 of the largest taken as zero (the minimum-norm step of a
+/// rank-deficient J); None if J is not finite or the SVD fails.
+///
+/// nalgebra's SVD, used before, took 8 s for the 802 unknowns of 400 wagons (one-sided Jacobi
+/// rotations, unblocked); it also needed an iteration bound, or a Jacobian with entries near
+/// 1e300 (a gear ratio of 1e-300) never returned.
 fn solve_dense(jac: &[f64], r: &[f64], m: usize, n: usize) -> Option<Vec<f64>> {
     if !jac.iter().chain(r).all(|x| x.is_finite()) {
         return None;
     }
-    let a = nalgebra::DMatrix::from_row_slice(m, n, jac);
-    let b = nalgebra::DVector::from_column_slice(r);
-    let svd = a.try_svd(true, true, f64::EPSILON, 100 * n.max(1))?;
-    let smax = svd.singular_values.max();
-    if smax.is_nan() || smax <= 0.0 {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::svd::{self, ComputeSvdVectors};
+    let a = faer::Mat::<f64>::from_fn(m, n, |i, j| jac[i * n + j]);
+    let (mut u, mut v) = (faer::Mat::<f64>::zeros(m, n), faer::Mat::<f64>::zeros(n, n));
+    let mut singular = faer::diag::Diag::<f64>::zeros(n);
+    // One thread: faer's default parallelism would spin threads against a sweep's runs.
+    let par = faer::Par::Seq;
+    let params = faer::Spec::default();
+    let mut buffer = MemBuffer::new(svd::svd_scratch::<f64>(
+        m,
+        n,
+        ComputeSvdVectors::Thin,
+        ComputeSvdVectors::Thin,
+        par,
+        params,
+    ));
+    svd::svd(
+        a.as_ref(),
+        singular.as_mut(),
+        Some(u.as_mut()),
+        Some(v.as_mut()),
+        par,
+        MemStack::new(&mut buffer),
+        params,
+    )
+    .ok()?;
+    let s = singular.column_vector();
+    let smax = s.iter().copied().fold(0.0, f64::max);
+    if !(smax.is_finite() && smax > 0.0) {
         return None;
     }
-    svd.solve(&b, smax * 1e-12)
-        .ok()
-        .map(|x| x.iter().copied().collect())
+    let mut x = vec![0.0; n];
+    for k in 0..s.nrows() {
+        if s[k] <= smax * 1e-12 {
+            continue;
+        }
+        let coefficient = (0..m).map(|i| u[(i, k)] * r[i]).sum::<f64>() / s[k];
+        for (j, xj) in x.iter_mut().enumerate() {
+            *xj += coefficient * v[(j, k)];
+        }
+    }
+    x.iter().all(|x| x.is_finite()).then_some(x)
 }
 
 /// An operating point held by an external load (as on a roller rig) for the modal analysis.
