@@ -247,10 +247,6 @@ pub fn at_operating_point(
 mod tests {
     use super::*;
 
-    /// 45 identical damped oscillators, λ = −a ± i w, weakly coupled in a chain (90 states,
-    /// above the 75 where faer's default takes the blocked QR): the coupling ε splits the
-    /// repeated pairs by at most 2ε, so every eigenvalue lies within 2ε of −a ± i w; their
-    /// sum is the trace.
     /// Every eigenvector of the decomposition solves A v = λ v: a non-normal matrix with real
     /// and complex eigenvalues (an upper Hessenberg band with couplings both ways).
     #[test]
@@ -316,6 +312,10 @@ mod tests {
         assert_eq!(listed(&[]), "");
     }
 
+    /// 45 identical damped oscillators, λ = −a ± i w, weakly coupled in a chain (90 states,
+    /// above the 75 where faer's default takes the blocked QR): the coupling ε splits the
+    /// repeated pairs by at most 2ε, so every eigenvalue lies within 2ε of −a ± i w; their
+    /// sum is the trace.
     #[test]
     fn repeated_pairs_are_found() {
         let (blocks, a_re, w, eps) = (45, 2.0, 100.0, 1e-3);

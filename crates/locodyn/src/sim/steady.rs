@@ -215,9 +215,10 @@ fn finish(
 /// singular values below 1e-12 of the largest taken as zero (the minimum-norm step of a
 /// rank-deficient J); None if J is not finite or the SVD fails.
 ///
-/// nalgebra's SVD, used before, took 8 s for the 802 unknowns of 400 wagons (one-sided Jacobi
-/// rotations, unblocked); it also needed an iteration bound, or a Jacobian with entries near
-/// 1e300 (a gear ratio of 1e-300) never returned.
+/// nalgebra's SVD, used before, took 8 s for the 802 unknowns of 400 wagons (bidiagonalisation
+/// and implicit-shift QR, unblocked); it also needed an iteration bound, or a Jacobian with
+/// entries near 1e300 (a gear ratio of 1e-300) never returned. faer's returns there
+/// (`tests/hostile_runs.rs`).
 fn solve_dense(jac: &[f64], r: &[f64], m: usize, n: usize) -> Option<Vec<f64>> {
     if !jac.iter().chain(r).all(|x| x.is_finite()) {
         return None;
