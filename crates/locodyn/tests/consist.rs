@@ -276,32 +276,52 @@ fn hundred_wagon_ledger_closes() {
     assert!(l.gravity_consistency_j.abs() < 1e-6 * l.traction_work_j);
 }
 
-/// A steady start of a train too long for the dense steady-state solve is an error that says
-/// what to do instead, at once: seed 002's start (six drives with vertical models) with 999
-/// wagons has 2124 unknowns (heavy_haul_100's 999 wagons, 2000, take 48 s).
+/// A steady start of the longest train (a locomotive and 999 wagons, 2000 unknowns) takes
+/// sparse steps: rolling down 6 permille it finds its balancing speed (with dense steps the
+/// solve took 48 s). Seed 002's start with 999 wagons (2124 unknowns, past the dense steps'
+/// limit) is not steady, and says so at once.
 #[test]
-fn a_steady_start_of_a_very_long_train_is_an_error_not_a_wait() {
-    let text = std::fs::read_to_string(concat!(
+fn a_steady_start_of_999_wagons_takes_sparse_steps() {
+    let heavy_haul = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/heavy_haul_100.toml"
+    ))
+    .unwrap();
+    let sc = load(
+        &heavy_haul,
+        &[
+            "train.consist=[\"loco\", \"999 * wagon\"]",
+            "solver.initialisation=\"steady\"",
+            "train.initial_speed=\"60 km/h\"",
+            "track.gradients=[{ from = \"-30 km\", value = \"-6 permille\" }]",
+            "stop.time=\"0.1 s\"",
+        ],
+    );
+    let r = sim::run(&sc, &mut |_| {}).unwrap();
+    let v_kmh = 3.6 * r.final_state[1];
+    assert!((v_kmh - 183.1).abs() < 0.1, "{v_kmh} km/h");
+    assert!(
+        r.ledger.balance_rel_error < 1e-9,
+        "{}",
+        r.ledger.balance_rel_error
+    );
+
+    let start = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../scenarios/wu_starting.toml"
     ))
     .unwrap();
     let sc = load(
-        &text,
+        &start,
         &[
             "train.consist=[\"loco\", \"999 * wagon\"]",
             "solver.initialisation=\"steady\"",
             "stop.time=\"0.1 s\"",
         ],
     );
-    let e = sim::run(&sc, &mut |_| {}).expect_err("too many unknowns");
+    let e = sim::run(&sc, &mut |_| {}).expect_err("not steady");
     assert!(
-        e.0.starts_with("steady-state initialisation: the steady-state solve has 2124 unknowns, more than the 2000"),
-        "{}",
-        e.0
-    );
-    assert!(
-        e.0.contains("`solver.initialisation = \"given\"`"),
+        e.0.starts_with("steady-state initialisation: the steady-state solve did not converge"),
         "{}",
         e.0
     );

@@ -6,8 +6,12 @@
 //! throttle that holds the initial speed (the controller is trimmed to it); without one, the
 //! balancing speed for the driver's throttle at t = 0; with drives and no speed controller,
 //! nothing more (speed and motor torques are given, SD1's steady start). The residuals are the
-//! derivatives of the free states and the acceleration, solved by damped Gauss-Newton (SVD).
+//! derivatives of the free states and the acceleration, solved by damped Gauss-Newton: dense
+//! steps (SVD) up to 200 unknowns, sparse ones (the traced pattern, coloured differences,
+//! iterated Tikhonov on the normal equations) above.
 
+use super::dependencies::jacobian_entries;
+use super::sparse::{Pattern, SparseLu};
 use super::system::{Inputs, System, V};
 
 /// What the steady-state solve found.
@@ -37,6 +41,16 @@ pub enum SteadyUnknown {
 
 /// Solves for a steady state near `y0`.
 pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<SteadyState, String> {
+    solve_with(system, y0, unknown, SPARSE_ABOVE)
+}
+
+/// [`solve`] with sparse steps above `sparse_above` unknowns.
+fn solve_with(
+    system: &System,
+    y0: &[f64],
+    unknown: SteadyUnknown,
+    sparse_above: usize,
+) -> Result<SteadyState, String> {
     let free = system.free_states();
     let extra = usize::from(unknown != SteadyUnknown::Nothing);
     let n = free.len() + extra;
@@ -48,7 +62,15 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
         SteadyUnknown::Speed => z.push(y0[V].max(1.0)),
         SteadyUnknown::Nothing => {}
     }
-    within_dense_limit(n)?;
+    let pattern = || {
+        let rows: Vec<usize> = free.iter().copied().chain([V]).collect();
+        let (columns, dense) = match unknown {
+            SteadyUnknown::Speed => (rows.clone(), 0),
+            SteadyUnknown::Throttle => (free.clone(), 1),
+            SteadyUnknown::Nothing => (free.clone(), 0),
+        };
+        SparseSteps::new(system, y0, &system.default_inputs(), &rows, &columns, dense)
+    };
     let mut y = y0.to_vec();
     let mut dy = vec![0.0; system.len()];
     let mut residual = |z: &[f64], r: &mut [f64]| {
@@ -72,7 +94,7 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
         }
         r[m - 1] = dy[V];
     };
-    match gauss_newton(&mut z, m, &mut residual) {
+    match steady_steps(&mut z, m, &mut residual, pattern, sparse_above)? {
         Ok((iterations, norm)) => finish(system, y0, &free, &z, unknown, iterations, norm),
         Err(norm) => Err(format!(
             "the steady-state solve did not converge (largest residual {norm:.3e}); {}",
@@ -86,35 +108,86 @@ pub fn solve(system: &System, y0: &[f64], unknown: SteadyUnknown) -> Result<Stea
     }
 }
 
-/// The most unknowns the dense Gauss-Newton solve takes: a locomotive without drives and 999
-/// wagons (2000 unknowns). Each iteration takes 2 n residuals (central differences) and an
-/// SVD of n³ work: heavy_haul_100 started steadily at 20 km/h took 3.2 s with 400 wagons (802
-/// unknowns), 11 s with 600 (1202) and 48 s with 999 (2000); with nalgebra's SVD, before
-/// faer's, 8 s, 63 s and more than 10 min (2026-12-18).
+/// Above this many unknowns the Gauss-Newton steps take the sparse Jacobian ([`SparseSteps`]);
+/// at or below it the dense one, whose SVD also takes a rank-deficient Jacobian's
+/// minimum-norm step. A drive network or a short train stays dense: every shipped scenario
+/// but heavy_haul_100's train of 100 wagons (202 unknowns).
+const SPARSE_ABOVE: usize = 200;
+
+/// The most unknowns the dense Gauss-Newton steps take, where the sparse ones fail: a
+/// locomotive without drives and 999 wagons (2000 unknowns). Each iteration takes 2 n
+/// residuals (central differences) and an SVD of n³ work: heavy_haul_100 started steadily at
+/// 20 km/h with dense steps took 3.2 s with 400 wagons (802 unknowns), 11 s with 600 (1202)
+/// and 48 s with 999 (2000); with nalgebra's SVD, before faer's, 8 s, 63 s and more than 10 min
+/// (2026-12-18).
 const MAX_DENSE_UNKNOWNS: usize = 2000;
 
-/// An error for a solve too large for the dense steps, with what to do instead.
-fn within_dense_limit(n: usize) -> Result<(), String> {
-    if n <= MAX_DENSE_UNKNOWNS {
-        return Ok(());
+/// Gauss-Newton from z on the m residuals: with sparse steps above `sparse_above` unknowns
+/// (the pattern made only then), and where those cannot be taken (the pattern or a step
+/// fails), with dense steps from the same start if there are at most [`MAX_DENSE_UNKNOWNS`].
+/// Sparse steps that ran out of iterations are not repeated dense: up to rounding they are
+/// the same steps. The inner error is the largest residual; the outer one says why no steps
+/// could be taken at all.
+fn steady_steps(
+    z: &mut Vec<f64>,
+    m: usize,
+    residual: &mut dyn FnMut(&[f64], &mut [f64]),
+    pattern: impl FnOnce() -> Result<SparseSteps, String>,
+    sparse_above: usize,
+) -> Result<Result<(usize, f64), f64>, String> {
+    let n = z.len();
+    let dense = |z: &mut Vec<f64>, residual: &mut dyn FnMut(&[f64], &mut [f64])| {
+        Ok(gauss_newton(z, m, residual, None).map_err(|e| e.norm))
+    };
+    if n <= sparse_above {
+        return dense(z, residual);
     }
-    Err(format!(
-        "the steady-state solve has {n} unknowns, more than the {MAX_DENSE_UNKNOWNS} its dense \
-         least-squares steps take in reasonable time (their work grows with the cube of the \
-         unknowns); start this train from given states (`solver.initialisation = \"given\"`)"
-    ))
+    let too_many = |why: &str| {
+        format!(
+            "{why}, and the {n} unknowns are more than the {MAX_DENSE_UNKNOWNS} the dense \
+             steps take in reasonable time (their work grows with the cube of the unknowns): \
+             start this train from given states (`solver.initialisation = \"given\"`)"
+        )
+    };
+    let start = z.clone();
+    let sparse = match pattern() {
+        Ok(mut p) => gauss_newton(z, m, residual, Some(&mut p)),
+        Err(e) if n > MAX_DENSE_UNKNOWNS => return Err(too_many(&e)),
+        Err(_) => Err(NotConverged {
+            norm: f64::INFINITY,
+            no_step: true,
+        }),
+    };
+    match sparse {
+        Ok(done) => Ok(Ok(done)),
+        Err(e) if e.no_step && n <= MAX_DENSE_UNKNOWNS => {
+            *z = start;
+            dense(z, residual)
+        }
+        Err(e) if e.no_step => Err(too_many(&format!(
+            "the steady-state solve's sparse steps failed (largest residual {:.3e})",
+            e.norm
+        ))),
+        Err(e) => Ok(Err(e.norm)),
+    }
 }
 
-/// Damped Gauss-Newton on the m residuals of z (SVD least-squares steps, central differences):
-/// the iterations and the largest residual when it closes below 1e-9, else that residual.
+/// Damped Gauss-Newton on the m residuals of z (least-squares steps, central differences; dense
+/// with an SVD, or sparse with the columns' pattern): the iterations and the largest residual
+/// when it closes below 1e-9, else that residual.
 fn gauss_newton(
     z: &mut Vec<f64>,
     m: usize,
     residual: &mut dyn FnMut(&[f64], &mut [f64]),
-) -> Result<(usize, f64), f64> {
+    mut sparse: Option<&mut SparseSteps>,
+) -> Result<(usize, f64), NotConverged> {
     let n = z.len();
     let mut r = vec![0.0; m];
-    let mut jac = vec![0.0; m * n];
+    let mut jac = if sparse.is_some() {
+        Vec::new()
+    } else {
+        vec![0.0; m * n]
+    };
     let mut rp = vec![0.0; m];
     let mut rm = vec![0.0; m];
     let max_norm = |r: &[f64]| r.iter().fold(0.0f64, |a, b| a.max(b.abs()));
@@ -124,19 +197,28 @@ fn gauss_newton(
         if norm < 1e-12 {
             return Ok((iteration, norm));
         }
-        for j in 0..n {
-            let h = 1e-6 * z[j].abs().max(1e-3);
-            let mut zp = z.clone();
-            zp[j] += h;
-            residual(&zp, &mut rp);
-            zp[j] -= 2.0 * h;
-            residual(&zp, &mut rm);
-            for i in 0..m {
-                jac[i * n + j] = (rp[i] - rm[i]) / (2.0 * h);
+        let step = match sparse.as_deref_mut() {
+            Some(p) => p.step(z, &r, residual, &mut rp, &mut rm),
+            None => {
+                for j in 0..n {
+                    let h = difference_step(z[j]);
+                    let mut zp = z.clone();
+                    zp[j] += h;
+                    residual(&zp, &mut rp);
+                    zp[j] -= 2.0 * h;
+                    residual(&zp, &mut rm);
+                    for i in 0..m {
+                        jac[i * n + j] = (rp[i] - rm[i]) / (2.0 * h);
+                    }
+                }
+                solve_dense(&jac, &r, m, n)
             }
-        }
-        let Some(step) = solve_dense(&jac, &r, m, n) else {
-            return Err(norm);
+        };
+        let Some(step) = step else {
+            return Err(NotConverged {
+                norm,
+                no_step: true,
+            });
         };
         // Damped Newton: halve the step until the residual decreases.
         let mut lambda = 1.0;
@@ -155,7 +237,253 @@ fn gauss_newton(
     if norm < 1e-9 {
         Ok((60, norm))
     } else {
-        Err(norm)
+        Err(NotConverged {
+            norm,
+            no_step: false,
+        })
+    }
+}
+
+/// Why Gauss-Newton stopped short of a solution.
+struct NotConverged {
+    /// The largest scaled residual where it stopped.
+    norm: f64,
+    /// Whether a step could not be taken (a Jacobian the steps cannot solve), not the
+    /// iterations running out.
+    no_step: bool,
+}
+
+/// The central-difference step for an unknown of value z.
+fn difference_step(z: f64) -> f64 {
+    1e-6 * z.abs().max(1e-3)
+}
+
+/// The steady-state Jacobian's pattern for sparse Gauss-Newton steps: the rows each column
+/// (unknown) reaches, the columns coloured so that no two of a colour share a row, and the
+/// factorisation of the normal equations. One pair of residuals a colour gives all its
+/// columns' differences: a train's chain needs a handful (5 for heavy_haul_100 with 400
+/// wagons), where the dense steps take two residuals an unknown and an SVD of n³ work.
+///
+/// The pattern is the traced dependencies ([`jacobian_entries`]) of the residual rows' states
+/// on the column states at the system's sparsity probes; a column that is not a state (the
+/// throttle) is taken as dense.
+struct SparseSteps {
+    /// The rows of each column, sorted.
+    rows: Vec<Vec<usize>>,
+    /// The columns of each colour.
+    colours: Vec<Vec<usize>>,
+    /// The columns of each row, sorted.
+    columns: Vec<Vec<usize>>,
+    /// For each row, the positions in `normal` of the products of its columns' entries, pair
+    /// by pair (a-major over `columns[row]`).
+    products: Vec<Vec<usize>>,
+    /// The positions of the normal matrix's diagonal.
+    diagonal: Vec<usize>,
+    /// The number of entries of the normal matrix's pattern.
+    normal_entries: usize,
+    normal: SparseLu,
+}
+
+/// λ² of the sparse steps' Tikhonov term, on columns of unit norm: every pivot of JᵀJ + λ² I
+/// then stays above 1e-10 of its row (SparseLu refuses below 1e-12).
+const LAMBDA_SQR: f64 = 1e-10;
+
+/// The passes of iterated Tikhonov a sparse step takes.
+const TIKHONOV_PASSES: usize = 4;
+
+/// The most entries the normal matrix JᵀJ of the sparse steps may have per unknown (a
+/// residual that depends on many unknowns, such as a held target, fills it densely).
+const MAX_NORMAL_ENTRIES_PER_UNKNOWN: usize = 64;
+
+impl SparseSteps {
+    /// Residual rows: the derivatives of the states `row_states`; columns (unknowns): the
+    /// states `column_states`, then `dense_columns` more.
+    fn new(
+        system: &System,
+        y0: &[f64],
+        inputs: &Inputs,
+        row_states: &[usize],
+        column_states: &[usize],
+        dense_columns: usize,
+    ) -> Result<SparseSteps, String> {
+        let states = system.len();
+        let probes = system.sparsity_probe_states(y0);
+        let entries = jacobian_entries(system, 0.0, inputs, &probes, states, states);
+        let mut row_of = vec![None; states];
+        for (k, &i) in row_states.iter().enumerate() {
+            row_of[i] = Some(k);
+        }
+        let mut column_of = vec![None; states];
+        for (k, &j) in column_states.iter().enumerate() {
+            column_of[j] = Some(k);
+        }
+        let m = row_states.len();
+        let n = column_states.len() + dense_columns;
+        let mut rows = vec![Vec::new(); n];
+        for &(i, j) in &entries {
+            if let (Some(r), Some(c)) = (row_of[i], column_of[j]) {
+                rows[c].push(r);
+            }
+        }
+        for (c, column) in rows.iter_mut().enumerate() {
+            if c >= column_states.len() {
+                column.extend(0..m);
+            }
+            column.sort_unstable();
+            column.dedup();
+        }
+        if rows.iter().any(|r| r.is_empty()) {
+            return Err("an unknown of the steady-state solve reaches no residual".into());
+        }
+        let mut columns = vec![Vec::new(); m];
+        for (c, column) in rows.iter().enumerate() {
+            for &r in column {
+                columns[r].push(c);
+            }
+        }
+        let pairs: usize = columns.iter().map(|c| c.len() * c.len()).sum();
+        if pairs > MAX_NORMAL_ENTRIES_PER_UNKNOWN * n {
+            return Err(format!(
+                "the steady-state Jacobian's normal matrix would have {pairs} entries for {n} \
+                 unknowns"
+            ));
+        }
+        let normal_pattern = Pattern::new(
+            n,
+            columns
+                .iter()
+                .flat_map(|c| c.iter().flat_map(|&a| c.iter().map(move |&b| (a, b)))),
+        );
+        let products = columns
+            .iter()
+            .map(|c| {
+                c.iter()
+                    .flat_map(|&a| c.iter().map(move |&b| (a, b)))
+                    .map(|(a, b)| normal_pattern.position(a, b).expect("in the pattern"))
+                    .collect()
+            })
+            .collect();
+        let diagonal = normal_pattern.diagonal_positions();
+        // Greedy colouring, densest columns first.
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&c| std::cmp::Reverse(rows[c].len()));
+        let mut colours: Vec<Vec<usize>> = Vec::new();
+        let mut taken: Vec<Vec<bool>> = Vec::new();
+        for c in order {
+            let free = taken.iter().position(|t| rows[c].iter().all(|&r| !t[r]));
+            let k = free.unwrap_or_else(|| {
+                colours.push(Vec::new());
+                taken.push(vec![false; m]);
+                colours.len() - 1
+            });
+            colours[k].push(c);
+            for &r in &rows[c] {
+                taken[k][r] = true;
+            }
+        }
+        Ok(SparseSteps {
+            rows,
+            colours,
+            columns,
+            products,
+            diagonal,
+            normal_entries: normal_pattern.nnz(),
+            normal: SparseLu::new(&normal_pattern),
+        })
+    }
+
+    /// The Gauss-Newton step at z (residuals r there): the Jacobian J by central differences a
+    /// colour at a time, its columns scaled to unit norm, then the least-squares step by
+    /// iterated Tikhonov on the normal equations (JᵀJ + λ² I) s = Jᵀ r, factorised once
+    /// ([`SparseLu`]: minimum-degree order, diagonal pivots, which a symmetric positive
+    /// definite matrix allows). λ takes the place of the dense SVD's cutoff: a direction the
+    /// residuals do not determine (a coupler's stroke inside its slack) takes no step. None
+    /// where J is not finite, the factorisation fails or the step is not finite.
+    fn step(
+        &mut self,
+        z: &[f64],
+        r: &[f64],
+        residual: &mut dyn FnMut(&[f64], &mut [f64]),
+        rp: &mut [f64],
+        rm: &mut [f64],
+    ) -> Option<Vec<f64>> {
+        let n = z.len();
+        let mut jac: Vec<Vec<f64>> = self.columns.iter().map(|c| vec![0.0; c.len()]).collect();
+        let mut zp = z.to_vec();
+        for colour in &self.colours {
+            for &c in colour {
+                zp[c] = z[c] + difference_step(z[c]);
+            }
+            residual(&zp, rp);
+            for &c in colour {
+                zp[c] = z[c] - difference_step(z[c]);
+            }
+            residual(&zp, rm);
+            for &c in colour {
+                zp[c] = z[c];
+                let h = difference_step(z[c]);
+                for &i in &self.rows[c] {
+                    let k = self.columns[i].binary_search(&c).expect("in the row");
+                    jac[i][k] = (rp[i] - rm[i]) / (2.0 * h);
+                }
+            }
+        }
+        // Columns scaled to unit norm (D), so that λ is relative to every column alike.
+        let mut scale = vec![0.0f64; n];
+        for (cols, values) in self.columns.iter().zip(&jac) {
+            for (&a, &v) in cols.iter().zip(values) {
+                scale[a] += v * v;
+            }
+        }
+        if !scale.iter().all(|d| d.is_finite()) {
+            return None;
+        }
+        // A column of zeros (a stroke inside its coupler's slack) keeps scale 1 and, with only
+        // λ² on its diagonal, a step of zero.
+        for d in &mut scale {
+            *d = if *d > 0.0 { 1.0 / d.sqrt() } else { 1.0 };
+        }
+        let mut normal = vec![0.0; self.normal_entries];
+        for (i, (cols, values)) in self.columns.iter().zip(&jac).enumerate() {
+            let mut product = self.products[i].iter();
+            for (&a, &va) in cols.iter().zip(values) {
+                for (&b, &vb) in cols.iter().zip(values) {
+                    let p = *product.next().expect("a product a pair");
+                    normal[p] += va * scale[a] * vb * scale[b];
+                }
+            }
+        }
+        for &d in &self.diagonal {
+            normal[d] += LAMBDA_SQR;
+        }
+        self.normal.factor(&normal).ok()?;
+        // Iterated Tikhonov: each pass solves for what the last left of the least-squares
+        // residual, so a direction the residuals determine (singular value s ≫ λ) is taken
+        // whole after a few passes (the share left is (λ²/(s² + λ²)) to their number), while
+        // one they do not (s = 0) takes nothing.
+        let mut step = vec![0.0; n];
+        let mut left = r.to_vec();
+        for _ in 0..TIKHONOV_PASSES {
+            let mut gradient = vec![0.0; n];
+            for (i, (cols, values)) in self.columns.iter().zip(&jac).enumerate() {
+                for (&a, &v) in cols.iter().zip(values) {
+                    gradient[a] += v * scale[a] * left[i];
+                }
+            }
+            self.normal.solve(&mut gradient);
+            for (s, (g, d)) in step.iter_mut().zip(gradient.iter().zip(&scale)) {
+                *s += g * d;
+            }
+            for (i, (cols, values)) in self.columns.iter().zip(&jac).enumerate() {
+                left[i] = r[i]
+                    - cols
+                        .iter()
+                        .zip(values)
+                        .map(|(&a, &v)| v * step[a])
+                        .sum::<f64>();
+            }
+        }
+        step.iter().all(|x| x.is_finite()).then_some(step)
     }
 }
 
@@ -309,7 +637,13 @@ pub fn solve_held(
     };
     let nominal = system.nominal();
     let n = free.len() + 2;
-    within_dense_limit(n)?;
+    // Dense steps only: the target row depends on every wheel, which would fill JᵀJ.
+    if n > MAX_DENSE_UNKNOWNS {
+        return Err(format!(
+            "an operating point of {n} unknowns is more than the {MAX_DENSE_UNKNOWNS} its \
+             dense least-squares steps take in reasonable time"
+        ));
+    }
     let mut z: Vec<f64> = free.iter().map(|&i| y0[i]).collect();
     z.push(1.0);
     z.push(0.0);
@@ -337,7 +671,7 @@ pub fn solve_held(
             HeldTarget::Traction(f) | HeldTarget::Acceleration(f) => (force - f) / force_scale,
         };
     };
-    match gauss_newton(&mut z, n, &mut residual) {
+    match gauss_newton(&mut z, n, &mut residual, None).map_err(|e| e.norm) {
         Ok((iterations, norm)) => {
             let mut state = y0.to_vec();
             for (k, &i) in free.iter().enumerate() {
@@ -361,5 +695,68 @@ pub fn solve_held(
             },
             "it may lie beyond the adhesion limit, or the motors cannot give the torque"
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn heavy_haul(set: &[&str]) -> (System, Vec<f64>) {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/heavy_haul_100.toml"
+        );
+        let text = std::fs::read_to_string(path).unwrap();
+        let o = set
+            .iter()
+            .map(|s| crate::scenario::Override::parse(s).unwrap())
+            .collect();
+        let sc = crate::scenario::load(path, &text, o).unwrap().0;
+        let system = System::new(&sc);
+        let y0 = system.initial_state(sc.train.initial_position_m, sc.train.initial_speed_mps);
+        (system, y0)
+    }
+
+    /// The sparse steps find the dense ones' steady state: 150 wagons rolling down 6 permille
+    /// at their balancing speed (302 unknowns), and a train of 20 with a zero throttle, whose
+    /// balancing speed is near zero. Both are steady states to the solve's tolerance with the
+    /// same speeds; a stroke inside its coupler's slack is not determined, and the two steps
+    /// may leave it at different places.
+    #[test]
+    fn sparse_steps_find_the_dense_steps_steady_state() {
+        let downhill = [
+            "train.consist=[\"loco\", \"150 * wagon\"]",
+            "train.initial_speed=\"60 km/h\"",
+            "track.gradients=[{ from = \"-10 km\", value = \"-6 permille\" }]",
+        ];
+        let short = [
+            "train.consist=[\"loco\", \"20 * wagon\"]",
+            "train.initial_speed=\"20 km/h\"",
+        ];
+        for set in [&downhill[..], &short[..]] {
+            let (system, y0) = heavy_haul(set);
+            let dense = solve_with(&system, &y0, SteadyUnknown::Speed, usize::MAX).unwrap();
+            let sparse = solve_with(&system, &y0, SteadyUnknown::Speed, 0).unwrap();
+            assert!(sparse.residual < 1e-9, "{}", sparse.residual);
+            let speeds = (0..system.train().vehicles.len()).map(|k| system.vehicle_speed_index(k));
+            for i in speeds {
+                let d = (sparse.state[i] - dense.state[i]).abs();
+                assert!(
+                    d < 1e-9 * dense.state[V].abs().max(1e-3),
+                    "{}: {} against {}",
+                    system.state_names()[i],
+                    sparse.state[i],
+                    dense.state[i]
+                );
+            }
+        }
+        let (system, y0) = heavy_haul(&downhill);
+        let st = solve(&system, &y0, SteadyUnknown::Speed).unwrap();
+        assert!(
+            (3.6 * st.state[V] - 182.0).abs() < 1.0,
+            "{}",
+            3.6 * st.state[V]
+        );
     }
 }
