@@ -110,16 +110,16 @@ fn solve_with(
 
 /// Above this many unknowns the Gauss-Newton steps take the sparse Jacobian ([`SparseSteps`]);
 /// at or below it the dense one, whose SVD also takes a rank-deficient Jacobian's
-/// minimum-norm step. A drive network or a short train stays dense: every shipped scenario
-/// but heavy_haul_100's train of 100 wagons (202 unknowns).
+/// minimum-norm step. Drive networks and trains of up to 99 wagons stay dense
+/// (heavy_haul_100's 100 wagons, started steadily, are 202 unknowns).
 const SPARSE_ABOVE: usize = 200;
 
 /// The most unknowns the dense Gauss-Newton steps take, where the sparse ones fail: a
 /// locomotive without drives and 999 wagons (2000 unknowns). Each iteration takes 2 n
 /// residuals (central differences) and an SVD of n³ work: heavy_haul_100 started steadily at
-/// 20 km/h with dense steps took 3.2 s with 400 wagons (802 unknowns), 11 s with 600 (1202)
-/// and 48 s with 999 (2000); with nalgebra's SVD, before faer's, 8 s, 63 s and more than 10 min
-/// (2026-12-18).
+/// 20 km/h with dense steps took about 3 s with 400 wagons (802 unknowns), 11 s with 600
+/// (1202) and 41-48 s with 999 (2000); with nalgebra's SVD, before faer's, 8 s, 63 s and more
+/// than 10 min (2026-12-18).
 const MAX_DENSE_UNKNOWNS: usize = 2000;
 
 /// Gauss-Newton from z on the m residuals: with sparse steps above `sparse_above` unknowns
