@@ -722,7 +722,7 @@ mod tests {
     /// at their balancing speed (302 unknowns), and a train of 20 with a zero throttle, whose
     /// balancing speed is near zero. Both are steady states to the solve's tolerance with the
     /// same speeds; a stroke inside its coupler's slack is not determined, and the two steps
-    /// may leave it at different places.
+    /// may leave it at different places. SD1's drive takes the same states either way.
     #[test]
     fn sparse_steps_find_the_dense_steps_steady_state() {
         let downhill = [
@@ -750,6 +750,22 @@ mod tests {
                     dense.state[i]
                 );
             }
+        }
+        // A drive at a given speed and torque (SD1): the least-squares case, one residual more
+        // than unknowns, whose every state is determined.
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../benchmarks/sd1_open.toml"
+        );
+        let text = std::fs::read_to_string(path).unwrap();
+        let sc = crate::scenario::load(path, &text, Vec::new()).unwrap().0;
+        let system = System::new(&sc);
+        let y0 = system.initial_state(0.0, sc.train.initial_speed_mps);
+        let dense = solve_with(&system, &y0, SteadyUnknown::Nothing, usize::MAX).unwrap();
+        let sparse = solve_with(&system, &y0, SteadyUnknown::Nothing, 0).unwrap();
+        for i in system.free_states() {
+            let d = (sparse.state[i] - dense.state[i]).abs() / system.nominal()[i];
+            assert!(d < 1e-9, "{}: {d}", system.state_names()[i]);
         }
         let (system, y0) = heavy_haul(&downhill);
         let st = solve(&system, &y0, SteadyUnknown::Speed).unwrap();
