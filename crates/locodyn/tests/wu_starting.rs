@@ -135,7 +135,7 @@ fn ros2_low_damping_at_one_step_per_sample_follows_the_adaptive_start() {
 /// The modal analysis of the design checks ends on a start whose six identical drives give
 /// pairs of nearly equal eigenvalues: with the wagon mass 333.30003 t faer's default blocked
 /// QR (above 75 states) never left its aggressive early deflation, and the run's summary hung
-/// after the run (analysis::modes::eigenvalues takes the unblocked iteration).
+/// after the run (analysis::modes takes the unblocked iteration).
 #[test]
 fn the_design_checks_end_where_the_blocked_qr_did_not() {
     let sc = load(

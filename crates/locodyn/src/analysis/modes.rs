@@ -100,9 +100,12 @@ pub fn listed(states: &[String]) -> String {
     }
 }
 
-/// The eigenvalues of a real square matrix by faer's Francis double-shift QR (Hessenberg
-/// reduction, then the unblocked real Schur iteration with its iteration limit); None where
-/// it does not converge.
+/// The eigenvalues of a real square matrix and their right eigenvectors, by faer's Francis
+/// double-shift QR (Hessenberg reduction, then the unblocked real Schur iteration with its
+/// iteration limit) and back substitution in the Schur form (O(n³) in all); None where it does
+/// not converge. Column j of the vectors belongs to eigenvalue j where that is real; for a
+/// conjugate pair at j and j + 1 (imaginary part positive at j) columns j and j + 1 hold the
+/// real and imaginary parts of the eigenvector of eigenvalue j.
 ///
 /// Not nalgebra's Schur iteration: it has no iteration limit and did not end on the EU11 with a
 /// soft vertical track model. Not faer's default either: above 75 states it takes the blocked
@@ -110,16 +113,7 @@ pub fn listed(states: &[String]) -> String {
 /// again when a swap of two 2 × 2 blocks fails, and never ends; seed 002's start with the wagon
 /// mass 333.30003 t (its six identical drives give pairs of nearly equal eigenvalues) hung the
 /// run's summary there.
-pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
-    decompose(a, false).map(|(values, _)| values)
-}
-
-/// The eigenvalues as [`eigenvalues`] finds them and, with `vectors`, the right eigenvectors
-/// from the same Schur form (back substitution in it, then the Schur vectors; O(n³) in all).
-/// Column j of the vectors belongs to eigenvalue j where that is real; for a conjugate pair at
-/// j and j + 1 (imaginary part positive at j) columns j and j + 1 hold the real and imaginary
-/// parts of the eigenvector of eigenvalue j.
-fn decompose(a: &DMatrix<f64>, vectors: bool) -> Option<(Vec<Complex<f64>>, faer::Mat<f64>)> {
+fn decompose(a: &DMatrix<f64>) -> Option<(Vec<Complex<f64>>, faer::Mat<f64>)> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
     let n = a.nrows();
@@ -129,15 +123,11 @@ fn decompose(a: &DMatrix<f64>, vectors: bool) -> Option<(Vec<Complex<f64>>, faer
     let params = faer::Spec::new(params);
     let mut re = faer::diag::Diag::<f64>::zeros(n);
     let mut im = faer::diag::Diag::<f64>::zeros(n);
-    let (compute, mut right) = if vectors {
-        (ComputeEigenvectors::Yes, faer::Mat::<f64>::zeros(n, n))
-    } else {
-        (ComputeEigenvectors::No, faer::Mat::<f64>::zeros(0, 0))
-    };
+    let mut right = faer::Mat::<f64>::zeros(n, n);
     let mut buffer = MemBuffer::new(evd::evd_scratch::<f64>(
         n,
         ComputeEigenvectors::No,
-        compute,
+        ComputeEigenvectors::Yes,
         faer::Par::Seq,
         params,
     ));
@@ -146,7 +136,7 @@ fn decompose(a: &DMatrix<f64>, vectors: bool) -> Option<(Vec<Complex<f64>>, faer
         re.as_mut(),
         im.as_mut(),
         None,
-        vectors.then(|| right.as_mut()),
+        Some(right.as_mut()),
         faer::Par::Seq,
         MemStack::new(&mut buffer),
         params,
@@ -165,8 +155,7 @@ fn decompose(a: &DMatrix<f64>, vectors: bool) -> Option<(Vec<Complex<f64>>, faer
 pub fn modes(system: &System, y: &[f64], inputs: &Inputs) -> Modes {
     let keep = dynamic_states(system);
     let a = jacobian(system, y, inputs, &keep);
-    let (eig, vectors) =
-        decompose(&a, true).unwrap_or_else(|| (Vec::new(), faer::Mat::zeros(0, 0)));
+    let (eig, vectors) = decompose(&a).unwrap_or_else(|| (Vec::new(), faer::Mat::zeros(0, 0)));
     let largest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
     let mut modes = Vec::new();
     let mut real_modes = Vec::new();
@@ -262,7 +251,7 @@ mod tests {
                 _ => 0.0,
             }
         });
-        let (values, vectors) = decompose(&a, true).expect("converges");
+        let (values, vectors) = decompose(&a).expect("converges");
         let complex = values.iter().filter(|l| l.im != 0.0).count();
         assert!(
             complex >= 20 && complex < n,
@@ -332,7 +321,7 @@ mod tests {
                 m[(i + 2, i)] = eps;
             }
         }
-        let eig = eigenvalues(&m).expect("converges");
+        let (eig, _) = decompose(&m).expect("converges");
         assert_eq!(eig.len(), n);
         for l in &eig {
             let d = (l.re + a_re).hypot(l.im.abs() - w);
