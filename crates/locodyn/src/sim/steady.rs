@@ -364,23 +364,20 @@ impl SparseSteps {
             })
             .collect();
         let diagonal = normal_pattern.diagonal_positions();
-        // Greedy colouring, densest columns first.
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by_key(|&c| std::cmp::Reverse(rows[c].len()));
-        let mut colours: Vec<Vec<usize>> = Vec::new();
-        let mut taken: Vec<Vec<bool>> = Vec::new();
-        for c in order {
-            let free = taken.iter().position(|t| rows[c].iter().all(|&r| !t[r]));
-            let k = free.unwrap_or_else(|| {
-                colours.push(Vec::new());
-                taken.push(vec![false; m]);
-                colours.len() - 1
-            });
+        // The colouring of the square pattern of J (m ≥ n; its diagonal, which Pattern adds,
+        // only constrains the colours further), for the unknowns' columns.
+        let square = Pattern::new(
+            m,
+            rows.iter()
+                .enumerate()
+                .flat_map(|(c, column)| column.iter().map(move |&r| (r, c))),
+        );
+        let (colour_of, count) = square.colour_columns();
+        let mut colours = vec![Vec::new(); count];
+        for (c, &k) in colour_of.iter().enumerate().take(n) {
             colours[k].push(c);
-            for &r in &rows[c] {
-                taken[k][r] = true;
-            }
         }
+        colours.retain(|colour| !colour.is_empty());
         Ok(SparseSteps {
             rows,
             colours,
