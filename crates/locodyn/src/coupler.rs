@@ -93,6 +93,40 @@ impl Coupler {
         (fu + lambda * (fl - fu) + locked) * sign + damping
     }
 
+    /// The stroke [m] at which the coupler at rest (ẋ = 0, the mean of the loading and
+    /// unloading curves) carries `force_n` (draft positive): the end of the slack on the force's
+    /// side for a force of zero. The force at rest rises with |x| beyond the slack (the curves
+    /// rise, the locked gear is stiffer still), so 60 bisections on [x_s, x_s + x_t + |F|/k_lock]
+    /// find it to below a nanometre; None where no stroke carries the force (a locked gear
+    /// without stiffness, or a force that is no number).
+    pub fn stroke_at(&self, force_n: f64) -> Option<f64> {
+        if !force_n.is_finite() {
+            return None;
+        }
+        let sign = if force_n >= 0.0 { 1.0 } else { -1.0 };
+        let target = force_n.abs();
+        let at = |x: f64| self.force(sign * x, 0.0) * sign;
+        let lo = self.slack_m;
+        let reach = self.slack_m + self.travel_m.min(1e3);
+        let hi = if at(reach) >= target {
+            reach
+        } else if self.locked_stiffness_npm > 0.0 {
+            reach + (target - at(reach)) / self.locked_stiffness_npm
+        } else {
+            return None;
+        };
+        let (mut a, mut b) = (lo, hi);
+        for _ in 0..60 {
+            let mid = 0.5 * (a + b);
+            if at(mid) < target {
+                a = mid;
+            } else {
+                b = mid;
+            }
+        }
+        Some(sign * b)
+    }
+
     /// A linear spring-damper without slack or hysteresis (for tests and simple trains).
     pub fn linear(stiffness_npm: f64, damping_nspm: f64) -> Coupler {
         let curve = GearCurve {
@@ -184,6 +218,34 @@ impl Coupler {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The stroke at rest of a force gives that force back, in draft and buff, on the gear's
+    /// curves and on its locked stiffness beyond the travel; no force is the end of the slack.
+    #[test]
+    fn the_stroke_at_rest_carries_its_force() {
+        for name in Coupler::PRESETS {
+            let c = Coupler::preset(name).expect("a preset");
+            let reach = c.force(c.slack_m + c.travel_m, 0.0);
+            for f in [1e3, 0.3 * reach, reach, 2.0 * reach] {
+                for sign in [1.0, -1.0] {
+                    let x = c.stroke_at(sign * f).expect("a stroke");
+                    let back = c.force(x, 0.0);
+                    assert!(
+                        (back - sign * f).abs() < 1e-6 * f,
+                        "{name}: {back} for {}",
+                        sign * f
+                    );
+                    assert!(x * sign > c.slack_m, "{name}: {x}");
+                }
+            }
+            let rest = c.stroke_at(0.0).expect("a stroke");
+            assert!((rest - c.slack_m).abs() < 1e-12, "{name}: {rest}");
+            assert_eq!(c.stroke_at(f64::NAN), None);
+        }
+        let linear = Coupler::linear(2e6, 0.0);
+        let x = linear.stroke_at(1e5).expect("a stroke");
+        assert!((x - 0.05).abs() < 1e-12, "{x}");
+    }
 
     #[test]
     fn slack_gear_and_lock() {

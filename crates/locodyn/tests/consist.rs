@@ -280,6 +280,95 @@ fn hundred_wagon_ledger_closes() {
 /// sparse steps: rolling down 6 permille it finds its balancing speed (with dense steps the
 /// solve took 48 s). Seed 002's start with 999 wagons (2124 unknowns, past the dense steps'
 /// limit) is not steady, and says so at once.
+/// heavy_haul_100 at full throttle from a bunched train: the draft gears start in their slack,
+/// where no Gauss-Newton step can take them out, and before the couplers were placed at the
+/// strokes their vehicles need the solve failed from any speed. The balancing speed against an
+/// independent computation, the rigid train's 7.2 MW / v = Σ R(v) with the TB/T 1407
+/// resistances of the scenario's header by bisection: 98.63 km/h with 100 wagons (202
+/// unknowns, dense steps) and 46.47 km/h with 400 (802, sparse). The first coupler then
+/// carries the wagons' resistance, and the train holds its speed. A train across a change of
+/// gradient, which found no steady state either (99 wagons dense, 100 sparse), finds one.
+#[test]
+fn a_steady_start_at_full_throttle_pulls_through_the_draft_gears() {
+    let heavy_haul = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/heavy_haul_100.toml"
+    ))
+    .unwrap();
+    let g = 9.81;
+    // R [N] of the TB/T 1407 law w0 = a + b V + c V² [N/kN], V in km/h.
+    let specific = |m_kg: f64, (a, b, c): (f64, f64, f64), v: f64| {
+        let kmh = 3.6 * v;
+        (a + b * kmh + c * kmh * kmh) / 1000.0 * m_kg * g
+    };
+    let wagons_resistance =
+        |wagons: f64, v: f64| specific(wagons * 100e3, (0.92, 0.0048, 0.000125), v);
+    for (wagons, sparse) in [(100, false), (400, true)] {
+        let (mut lo, mut hi) = (1.0, 33.0);
+        for _ in 0..100 {
+            let v = 0.5 * (lo + hi);
+            let resistance =
+                specific(150e3, (1.48, 0.0018, 0.000304), v) + wagons_resistance(wagons as f64, v);
+            if (570e3f64).min(7.2e6 / v) > resistance {
+                lo = v;
+            } else {
+                hi = v;
+            }
+        }
+        let want = 0.5 * (lo + hi);
+        let consist = format!("train.consist=[\"loco\", \"{wagons} * wagon\"]");
+        let sc = load(
+            &heavy_haul,
+            &[
+                &consist,
+                "driver.throttle=[{ at = \"0 s\", value = 1.0 }]",
+                "solver.initialisation=\"steady\"",
+                "train.initial_speed=\"20 km/h\"",
+                "stop.time=\"1 s\"",
+                "output.interval=\"0.5 s\"",
+            ],
+        );
+        let r = run(&sc);
+        let v = column(&r, "v_mps");
+        assert!(
+            (v[0] / want - 1.0).abs() < 1e-6,
+            "{wagons} wagons ({}): {} against {want} m/s",
+            if sparse { "sparse" } else { "dense" },
+            v[0]
+        );
+        assert!((v.last().unwrap() / v[0] - 1.0).abs() < 1e-7, "{v:?}");
+        let first = column(&r, "coupler1_force_n")[0];
+        let behind = wagons_resistance(wagons as f64, want);
+        assert!(
+            (first / behind - 1.0).abs() < 1e-6,
+            "{first} against {behind} N"
+        );
+    }
+    // A train across a change of gradient, coasting: the front 0.5 km of its 1.2 km on −6 ‰
+    // pulls the rest, through couplers that carry different forces along it. Its state at
+    // t = 0 is steady (it then gathers speed as more of it runs downhill, about 1e-3 m/s³).
+    for wagons in [99, 100] {
+        let consist = format!("train.consist=[\"loco\", \"{wagons} * wagon\"]");
+        let sc = load(
+            &heavy_haul,
+            &[
+                &consist,
+                "track.gradients=[{ from = \"-0.5 km\", value = \"-6 permille\" }]",
+                "solver.initialisation=\"steady\"",
+                "train.initial_speed=\"60 km/h\"",
+                "stop.time=\"0.5 s\"",
+                "output.interval=\"0.5 s\"",
+            ],
+        );
+        let r = run(&sc);
+        let v = column(&r, "v_mps");
+        assert!(
+            v[0] > 20.0 && (v[1] - v[0]).abs() < 1e-3,
+            "{wagons} wagons: {v:?}"
+        );
+    }
+}
+
 #[test]
 fn a_steady_start_of_999_wagons_takes_sparse_steps() {
     let heavy_haul = std::fs::read_to_string(concat!(

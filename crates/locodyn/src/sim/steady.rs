@@ -8,7 +8,10 @@
 //! nothing more (speed and motor torques are given, SD1's steady start). The residuals are the
 //! derivatives of the free states and the acceleration, solved by damped Gauss-Newton: dense
 //! steps (SVD) up to 200 unknowns, sparse ones (the traced pattern, coloured differences,
-//! iterated Tikhonov on the normal equations) above.
+//! iterated Tikhonov on the normal equations) above. A train on draft gears starts the steps
+//! with its couplers at the strokes that carry what their vehicles need
+//! ([`System::balanced_strokes`]) and, for the balancing speed, at the speed where the train's
+//! mean acceleration so found vanishes.
 
 use super::dependencies::jacobian_entries;
 use super::sparse::{Pattern, SparseLu};
@@ -56,10 +59,17 @@ fn solve_with(
     let n = free.len() + extra;
     let m = free.len() + 1;
     let nominal = system.nominal();
-    let mut z: Vec<f64> = free.iter().map(|&i| y0[i]).collect();
+    // The start: for the balancing speed every vehicle at the guessed speed.
+    let mut start = y0.to_vec();
+    if unknown == SteadyUnknown::Speed {
+        for i in 0..system.train().vehicles.len() {
+            start[system.vehicle_speed_index(i)] = y0[V].max(1.0);
+        }
+    }
+    let mut z: Vec<f64> = free.iter().map(|&i| start[i]).collect();
     match unknown {
         SteadyUnknown::Throttle => z.push(0.5),
-        SteadyUnknown::Speed => z.push(y0[V].max(1.0)),
+        SteadyUnknown::Speed => z.push(start[V]),
         SteadyUnknown::Nothing => {}
     }
     let pattern = || {
@@ -71,13 +81,12 @@ fn solve_with(
         };
         SparseSteps::new(system, y0, &system.default_inputs(), &rows, &columns, dense)
     };
-    let mut y = y0.to_vec();
-    let mut dy = vec![0.0; system.len()];
-    let mut residual = |z: &[f64], r: &mut [f64]| {
+    // The state of unknowns z, into y, and the inputs they hold.
+    let place = |z: &[f64], y: &mut [f64]| {
         for (k, &i) in free.iter().enumerate() {
             y[i] = z[k];
         }
-        let inputs = match unknown {
+        match unknown {
             SteadyUnknown::Throttle => Inputs {
                 throttle_limit: z[n - 1],
                 ..system.default_inputs()
@@ -87,13 +96,56 @@ fn solve_with(
                 system.default_inputs()
             }
             SteadyUnknown::Nothing => system.default_inputs(),
-        };
+        }
+    };
+    let mut y = y0.to_vec();
+    let mut dy = vec![0.0; system.len()];
+    let mut residual = |z: &[f64], r: &mut [f64]| {
+        let inputs = place(z, &mut y);
         system.rhs(0.0, &y, &inputs, &mut dy);
         for (k, &i) in free.iter().enumerate() {
             r[k] = dy[i] / nominal[i];
         }
         r[m - 1] = dy[V];
     };
+    // A train on draft gears starts from its couplers' forces: the traction lags at their
+    // commands and the couplers at the strokes that carry what their vehicles need
+    // (System::balanced_strokes), for the balancing speed at the speed where the train's mean
+    // acceleration so found vanishes (a bracket from the guess, then bisection). Inside its
+    // slack a draft gear's force does not depend on its stroke, so from a bunched train no
+    // Gauss-Newton step would take a gear out to the force the vehicles behind it need.
+    if system.has_couplers() {
+        let mut balanced = y0.to_vec();
+        let mut at = |z: &mut [f64]| {
+            let inputs = place(z, &mut balanced);
+            let a = system.balanced_strokes(0.0, &mut balanced, &inputs);
+            for (k, &i) in free.iter().enumerate() {
+                z[k] = balanced[i];
+            }
+            a
+        };
+        if unknown == SteadyUnknown::Speed {
+            // The unknowns that are the vehicles' speeds behind the first.
+            let speeds: Vec<usize> = (1..system.train().vehicles.len())
+                .filter_map(|i| {
+                    let state = system.vehicle_speed_index(i);
+                    free.iter().position(|&f| f == state)
+                })
+                .collect();
+            let mut accel = |v: f64, z: &mut Vec<f64>| {
+                z[n - 1] = v;
+                for &k in &speeds {
+                    z[k] = v;
+                }
+                at(z)
+            };
+            if let Some(v) = balancing_speed(z[n - 1], |v| accel(v, &mut z.clone())) {
+                accel(v, &mut z);
+            }
+        } else {
+            at(&mut z);
+        }
+    }
     match steady_steps(&mut z, m, &mut residual, pattern, sparse_above)? {
         Ok((iterations, norm)) => finish(system, y0, &free, &z, unknown, iterations, norm),
         Err(norm) => Err(format!(
@@ -106,6 +158,44 @@ fn solve_with(
             }
         )),
     }
+}
+
+/// The speed near `guess` [m/s] where `accel(v)` changes sign from positive to negative (a
+/// balancing speed): the guess scaled by 1.25 until the sign changes (at most 40 times, so
+/// from 1 m/s to 7500 m/s or 1.3 mm/s), then 60 bisections; None without a change of sign.
+fn balancing_speed(guess: f64, mut accel: impl FnMut(f64) -> f64) -> Option<f64> {
+    let a0 = accel(guess);
+    let up = a0 > 0.0;
+    let (mut lo, mut hi) = (guess, guess);
+    let mut found = false;
+    for _ in 0..40 {
+        let v = if up { hi * 1.25 } else { lo / 1.25 };
+        let a = accel(v);
+        if !a.is_finite() {
+            return None;
+        }
+        if up {
+            (lo, hi) = (hi, v);
+        } else {
+            (lo, hi) = (v, lo);
+        }
+        if (a > 0.0) != up || a == 0.0 {
+            found = true;
+            break;
+        }
+    }
+    if !found || !a0.is_finite() {
+        return None;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if accel(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
 }
 
 /// Above this many unknowns the Gauss-Newton steps take the sparse Jacobian ([`SparseSteps`]);

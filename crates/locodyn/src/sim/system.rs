@@ -1222,6 +1222,66 @@ impl System {
         (chain.couplers[j].force(y[chain.stroke0 + j], rate), rate)
     }
 
+    /// Puts every traction unit's lag at its command and every coupler of a chain, at rest, at
+    /// the stroke that gives each vehicle the train's mean acceleration at state y. With e_i the
+    /// force on vehicle i but its couplers' (traction, resistance, gravity: the right-hand side
+    /// at y less the couplers' forces there), M_i its inertia and a = Σ e_i / Σ M_i, coupler i
+    /// (behind vehicle i) carries F_i = F_{i−1} + e_i − M_i a ([`Coupler::stroke_at`]). A
+    /// steady start's Gauss-Newton begins there: inside the slack a draft gear's force does not
+    /// depend on its stroke, so from a bunched or stretched train no step can take a gear out
+    /// of its slack to the force its vehicles need. A stroke already carrying its force (within
+    /// 1e-9 of the largest) is kept, and so are the others where no stroke carries it. Returns
+    /// a [m/s²] (NaN without couplers).
+    pub fn balanced_strokes(&self, t: f64, y: &mut [f64], inputs: &Inputs) -> f64 {
+        let Some(c) = &self.chain else {
+            return f64::NAN;
+        };
+        let nv = self.train.vehicles.len();
+        let mut dy = vec![0.0; y.len()];
+        // The traction units' lags at their commands first: the force the train needs is the
+        // force they will give, not the one they start from.
+        self.rhs(t, y, inputs, &mut dy);
+        for slot in &self.traction {
+            if let (Some(i), Some(tc)) = (slot.state, &self.train.vehicles[slot.vehicle].traction) {
+                y[i] += dy[i] * tc.response_time_s;
+            }
+        }
+        self.rhs(t, y, inputs, &mut dy);
+        let forces: Vec<f64> = (0..nv - 1).map(|j| self.coupler_force(c, j, y).0).collect();
+        let external: Vec<f64> = (0..nv)
+            .map(|i| {
+                let ahead = if i > 0 { forces[i - 1] } else { 0.0 };
+                let behind = forces.get(i).copied().unwrap_or(0.0);
+                dy[self.vehicle_speed_index(i)] / self.inverse_vehicle_inertia[i] - ahead + behind
+            })
+            .collect();
+        let inertia: f64 = self.inverse_vehicle_inertia.iter().map(|r| 1.0 / r).sum();
+        let a = external.iter().sum::<f64>() / inertia;
+        let wanted: Vec<f64> = external[..nv - 1]
+            .iter()
+            .zip(&self.inverse_vehicle_inertia)
+            .scan(0.0, |carried, (e, r)| {
+                *carried += e - a / r;
+                Some(*carried)
+            })
+            .collect();
+        let scale = wanted.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+        for (j, (&f, &now)) in wanted.iter().zip(&forces).enumerate() {
+            if (f - now).abs() <= 1e-9 * scale {
+                continue;
+            }
+            if let Some(x) = c.couplers[j].stroke_at(f) {
+                y[c.stroke0 + j] = x;
+            }
+        }
+        a
+    }
+
+    /// Whether the train is a chain of vehicles on couplers.
+    pub fn has_couplers(&self) -> bool {
+        self.chain.is_some()
+    }
+
     /// dy/dt = f(t, y) with the held inputs. Allocates nothing: the speed derivatives gather
     /// each vehicle's forces before they are divided by its mass.
     #[inline]
