@@ -609,9 +609,13 @@ fn finish(
             Some(last)
         }
         SteadyUnknown::Speed => {
-            if last <= 0.0 {
+            // Below 2 v_0 the resistances are regularised (tanh(v/v_0) < 0.97): a balance
+            // there is the model's crawl, not a steady motion.
+            let crawl = 2.0 * system.train().standstill_speed_mps;
+            if last <= crawl {
                 return Err(format!(
-                    "the balancing speed for the driver's throttle is {last:.4} m/s: the train cannot move steadily"
+                    "the balancing speed for the driver's throttle is {last:.3e} m/s, not above twice the standstill regularisation's speed v_0 = {} m/s: the traction does not overcome the resistance at standstill, and the train cannot move steadily",
+                    crate::text::number(system.train().standstill_speed_mps)
                 ));
             }
             state[V] = last;
@@ -806,10 +810,12 @@ mod tests {
     }
 
     /// The sparse steps find the dense ones' steady state: 150 wagons rolling down 6 permille
-    /// at their balancing speed (302 unknowns), and a train of 20 with a zero throttle, whose
-    /// balancing speed is near zero. Both are steady states to the solve's tolerance with the
-    /// same speeds; a stroke inside its coupler's slack is not determined, and the two steps
-    /// may leave it at different places. SD1's drive takes the same states either way.
+    /// at their balancing speed (302 unknowns), and a train of 20 at full throttle, at the
+    /// locomotive's speed limit. Both are steady states to the solve's tolerance with the same
+    /// speeds; a stroke inside its coupler's slack is not determined, and the two steps may
+    /// leave it at different places. SD1's drive takes the same states either way. At zero
+    /// throttle the 20 wagons balance inside the resistances' standstill regularisation, which
+    /// the start refuses.
     #[test]
     fn sparse_steps_find_the_dense_steps_steady_state() {
         let downhill = [
@@ -820,6 +826,7 @@ mod tests {
         let short = [
             "train.consist=[\"loco\", \"20 * wagon\"]",
             "train.initial_speed=\"20 km/h\"",
+            "driver.throttle=[{ at = \"0 s\", value = 1.0 }]",
         ];
         for set in [&downhill[..], &short[..]] {
             let (system, y0) = heavy_haul(set);
@@ -854,6 +861,12 @@ mod tests {
             let d = (sparse.state[i] - dense.state[i]).abs() / system.nominal()[i];
             assert!(d < 1e-9, "{}: {d}", system.state_names()[i]);
         }
+        let (system, y0) = heavy_haul(&short[..2]);
+        let e = solve(&system, &y0, SteadyUnknown::Speed).expect_err("a crawl");
+        assert!(
+            e.contains("does not overcome the resistance at standstill"),
+            "{e}"
+        );
         let (system, y0) = heavy_haul(&downhill);
         let st = solve(&system, &y0, SteadyUnknown::Speed).unwrap();
         assert!(
