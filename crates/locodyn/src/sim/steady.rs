@@ -162,7 +162,8 @@ fn solve_with(
 
 /// The speed near `guess` [m/s] where `accel(v)` changes sign from positive to negative (a
 /// balancing speed): the guess scaled by 1.25 until the sign changes (at most 40 times, so
-/// from 1 m/s to 7500 m/s or 1.3 mm/s), then 60 bisections; None without a change of sign.
+/// from 1 m/s to 7500 m/s or 0.13 mm/s), then 60 bisections; None without a change of sign
+/// or where `accel` is no number.
 fn balancing_speed(guess: f64, mut accel: impl FnMut(f64) -> f64) -> Option<f64> {
     let a0 = accel(guess);
     let up = a0 > 0.0;
@@ -807,6 +808,18 @@ mod tests {
         let system = System::new(&sc);
         let y0 = system.initial_state(sc.train.initial_position_m, sc.train.initial_speed_mps);
         (system, y0)
+    }
+
+    /// The bracket and bisection of the balancing speed, on a(v) = 30 − v from above and below
+    /// the root and on an acceleration that never changes sign.
+    #[test]
+    fn the_balancing_speed_is_bracketed_and_bisected() {
+        for guess in [1.0, 29.0, 31.0, 1000.0] {
+            let v = balancing_speed(guess, |v| 30.0 - v).expect("a root");
+            assert!((v - 30.0).abs() < 1e-9, "{guess}: {v}");
+        }
+        assert_eq!(balancing_speed(1.0, |v| -1.0 - v), None);
+        assert_eq!(balancing_speed(1.0, |_| f64::NAN), None);
     }
 
     /// The sparse steps find the dense ones' steady state: 150 wagons rolling down 6 permille
