@@ -2,8 +2,8 @@
 //!
 //! The library holds the physics and the simulation kernel; it knows nothing of files or
 //! terminals. A scenario is parsed once ([`scenario::load`]) into plain typed structures in SI
-//! units; [`sim::run`] assembles the models into one ODE system and integrates it;
-//! [`summary::Summary`] collects the figures a run reports.
+//! units; [`sim::run()`] assembles the models into one ODE system and integrates it;
+//! [`summary::summary`] collects the figures a run reports (summary.json).
 
 pub mod analysis;
 pub mod contact;
