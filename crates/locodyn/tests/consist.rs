@@ -241,6 +241,65 @@ fn distributed_power_splits_the_in_train_forces() {
     assert!(max_dp < 0.55 * max_front, "{max_dp} vs {max_front}");
 }
 
+/// The couplers of a steady start (`System::balanced_strokes`) carry the forces of a steady
+/// acceleration, F_j = Σ_{i ≤ j} (F_T,i − m_i a − R_i) with a = (Σ F_T − Σ R)/Σ m, with the
+/// power at the front and distributed, on linear couplers (stroke F/k at rest) that start
+/// with forces of their own, in draft and in buff.
+#[test]
+fn balanced_strokes_carry_the_forces_of_a_steady_acceleration() {
+    let base = LONG
+        .replace("preset = \"aar_standard\"", "stiffness = \"50 MN/m\"")
+        .replace(
+            "max_force = \"300 kN\", power = \"5 MW\", response_time = \"2 s\"",
+            "max_force = \"150 kN\"",
+        )
+        .replace(
+            "resistance = { model = \"strahl\", f0 = \"1.4 permille\", f2 = \"3.9 permille\" }",
+            "resistance = { model = \"davis\", a = \"1 kN\" }",
+        );
+    let (m_loco, m_wagon, f_t, r_wagon, k) = (120e3, 80e3, 150e3, 1e3, 50e6);
+    let a_exact = (2.0 * f_t - 20.0 * r_wagon) / (2.0 * m_loco + 20.0 * m_wagon);
+    for (consist, locos) in [
+        ("[\"2 * loco\", \"20 * wagon\"]", [1, 2]),
+        ("[\"loco\", \"20 * wagon\", \"loco\"]", [1, 22]),
+    ] {
+        let sc = load(
+            &base.replace("[\"loco\", \"20 * wagon\"]", consist),
+            &["train.initial_speed=10 m/s"],
+        );
+        let system = sim::System::new(&sc);
+        let mut y = system.initial_state(0.0, 10.0);
+        let stroke = |j: usize| {
+            let name = format!("coupler{j}_stroke_m");
+            system
+                .state_names()
+                .iter()
+                .position(|n| *n == name)
+                .unwrap()
+        };
+        // Couplers that carry forces of their own to begin with, draft and buff in turn.
+        for j in 1..=21usize {
+            y[stroke(j)] = if j % 2 == 0 { 2e-3 } else { -1e-3 };
+        }
+        let a = system.balanced_strokes(0.0, &mut y, &system.default_inputs());
+        assert!((a / a_exact - 1.0).abs() < 1e-12, "{a} against {a_exact}");
+        let mut carried = 0.0;
+        for j in 1..=21usize {
+            carried += if locos.contains(&j) {
+                f_t - m_loco * a_exact
+            } else {
+                -m_wagon * a_exact - r_wagon
+            };
+            let x = y[stroke(j)];
+            assert!(
+                (k * x - carried).abs() < 1e-6 * f_t,
+                "{consist}, coupler {j}: {} against {carried} N",
+                k * x
+            );
+        }
+    }
+}
+
 /// Per-position changes: a type and a coupler swapped in at given positions.
 #[test]
 fn positions_change_vehicles_and_couplers() {
