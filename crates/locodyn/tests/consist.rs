@@ -147,24 +147,29 @@ fn hysteresis_loop_area_is_the_dissipated_energy() {
     assert!((work - area).abs() < 5e-3 * area, "{work} vs {area}");
 }
 
+/// LONG on linear couplers (50 MN/m, 5 MN s/m), with a constant 150 kN a locomotive and 1 kN of
+/// resistance a wagon: the forces of a steady acceleration in closed form.
+fn linear_train() -> String {
+    LONG.replace(
+        "preset = \"aar_standard\"",
+        "stiffness = \"50 MN/m\"\ndamping = \"5 MN*s/m\"",
+    )
+    .replace(
+        "max_force = \"300 kN\", power = \"5 MW\", response_time = \"2 s\"",
+        "max_force = \"150 kN\"",
+    )
+    .replace(
+        "resistance = { model = \"strahl\", f0 = \"1.4 permille\", f2 = \"3.9 permille\" }",
+        "resistance = { model = \"davis\", a = \"1 kN\" }",
+    )
+}
+
 /// Distributed power: in steady acceleration the coupler forces follow from each vehicle's
 /// share, F_j = Σ_{i ≤ j} (F_T,i − m_i a − R_i). With half the power at the rear the force in
 /// the middle of the train falls to about zero and the front coupler carries half.
 #[test]
 fn distributed_power_splits_the_in_train_forces() {
-    let base = LONG
-        .replace(
-            "preset = \"aar_standard\"",
-            "stiffness = \"50 MN/m\"\ndamping = \"5 MN*s/m\"",
-        )
-        .replace(
-            "max_force = \"300 kN\", power = \"5 MW\", response_time = \"2 s\"",
-            "max_force = \"150 kN\"",
-        )
-        .replace(
-            "resistance = { model = \"strahl\", f0 = \"1.4 permille\", f2 = \"3.9 permille\" }",
-            "resistance = { model = \"davis\", a = \"1 kN\" }",
-        );
+    let base = linear_train();
     // 60 s: the slowest mode of the chain (about 1.8 rad/s, damping ratio 0.09) has died away.
     let front = run(&load(
         &base.replace(
@@ -247,16 +252,7 @@ fn distributed_power_splits_the_in_train_forces() {
 /// with forces of their own, in draft and in buff.
 #[test]
 fn balanced_strokes_carry_the_forces_of_a_steady_acceleration() {
-    let base = LONG
-        .replace("preset = \"aar_standard\"", "stiffness = \"50 MN/m\"")
-        .replace(
-            "max_force = \"300 kN\", power = \"5 MW\", response_time = \"2 s\"",
-            "max_force = \"150 kN\"",
-        )
-        .replace(
-            "resistance = { model = \"strahl\", f0 = \"1.4 permille\", f2 = \"3.9 permille\" }",
-            "resistance = { model = \"davis\", a = \"1 kN\" }",
-        );
+    let base = linear_train();
     let (m_loco, m_wagon, f_t, r_wagon, k) = (120e3, 80e3, 150e3, 1e3, 50e6);
     let a_exact = (2.0 * f_t - 20.0 * r_wagon) / (2.0 * m_loco + 20.0 * m_wagon);
     for (consist, locos) in [
@@ -339,6 +335,19 @@ fn hundred_wagon_ledger_closes() {
 /// sparse steps: rolling down 6 permille it finds its balancing speed (with dense steps the
 /// solve took 48 s). Seed 002's start with 999 wagons (2124 unknowns, past the dense steps'
 /// limit) is not steady, and says so at once.
+/// `text` (heavy_haul_100) with a locomotive and `wagons` wagons, started steadily and recorded
+/// every 0.5 s, with the overrides `set` besides.
+fn steady_start(text: &str, wagons: usize, set: &[&str]) -> RunResult {
+    let consist = format!("train.consist=[\"loco\", \"{wagons} * wagon\"]");
+    let mut all = vec![
+        consist.as_str(),
+        "solver.initialisation=\"steady\"",
+        "output.interval=\"0.5 s\"",
+    ];
+    all.extend_from_slice(set);
+    run(&load(text, &all))
+}
+
 /// heavy_haul_100 at full throttle from a bunched train: the draft gears start in their slack,
 /// where no Gauss-Newton step can take them out, and before the couplers were placed at the
 /// strokes their vehicles need the solve failed from any speed. The balancing speed against an
@@ -375,19 +384,15 @@ fn a_steady_start_at_full_throttle_pulls_through_the_draft_gears() {
             }
         }
         let want = 0.5 * (lo + hi);
-        let consist = format!("train.consist=[\"loco\", \"{wagons} * wagon\"]");
-        let sc = load(
+        let r = steady_start(
             &heavy_haul,
+            wagons,
             &[
-                &consist,
                 "driver.throttle=[{ at = \"0 s\", value = 1.0 }]",
-                "solver.initialisation=\"steady\"",
                 "train.initial_speed=\"20 km/h\"",
                 "stop.time=\"1 s\"",
-                "output.interval=\"0.5 s\"",
             ],
         );
-        let r = run(&sc);
         let v = column(&r, "v_mps");
         assert!(
             (v[0] / want - 1.0).abs() < 1e-6,
@@ -407,19 +412,15 @@ fn a_steady_start_at_full_throttle_pulls_through_the_draft_gears() {
     // pulls the rest, through couplers that carry different forces along it. Its state at
     // t = 0 is steady (it then gathers speed as more of it runs downhill, about 1e-3 m/s³).
     for wagons in [99, 100] {
-        let consist = format!("train.consist=[\"loco\", \"{wagons} * wagon\"]");
-        let sc = load(
+        let r = steady_start(
             &heavy_haul,
+            wagons,
             &[
-                &consist,
                 "track.gradients=[{ from = \"-0.5 km\", value = \"-6 permille\" }]",
-                "solver.initialisation=\"steady\"",
                 "train.initial_speed=\"60 km/h\"",
                 "stop.time=\"0.5 s\"",
-                "output.interval=\"0.5 s\"",
             ],
         );
-        let r = run(&sc);
         let v = column(&r, "v_mps");
         assert!(
             v[0] > 20.0 && (v[1] - v[0]).abs() < 1e-3,
