@@ -20,6 +20,12 @@ fn run(sc: &Scenario) -> RunResult {
     r
 }
 
+/// The text of the shipped scenario `scenarios/<name>.toml`.
+fn shipped(name: &str) -> String {
+    let path = format!("{}/../../scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
 fn column<'a>(r: &'a RunResult, name: &str) -> &'a [f64] {
     r.series.column(name).unwrap_or_else(|| panic!("no {name}"))
 }
@@ -352,17 +358,14 @@ fn steady_start(text: &str, wagons: usize, set: &[&str]) -> RunResult {
 /// where no Gauss-Newton step can take them out, and before the couplers were placed at the
 /// strokes their vehicles need the solve failed from any speed. The balancing speed against an
 /// independent computation, the rigid train's 7.2 MW / v = Σ R(v) with the TB/T 1407
-/// resistances of the scenario's header by bisection: 98.63 km/h with 100 wagons (202
-/// unknowns, dense steps) and 46.47 km/h with 400 (802, sparse). The first coupler then
+/// resistances of the scenario's header by bisection: 99.09 km/h with 99 wagons (200
+/// unknowns, dense steps), 98.63 km/h with 100 (202, sparse) and 46.47 km/h with 400 (802,
+/// sparse). The first coupler then
 /// carries the wagons' resistance, and the train holds its speed. A train across a change of
 /// gradient, which found no steady state either (99 wagons dense, 100 sparse), finds one.
 #[test]
 fn a_steady_start_at_full_throttle_pulls_through_the_draft_gears() {
-    let heavy_haul = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/heavy_haul_100.toml"
-    ))
-    .unwrap();
+    let heavy_haul = shipped("heavy_haul_100");
     let g = 9.81;
     // R [N] of the TB/T 1407 law w0 = a + b V + c V² [N/kN], V in km/h.
     let specific = |m_kg: f64, (a, b, c): (f64, f64, f64), v: f64| {
@@ -371,7 +374,7 @@ fn a_steady_start_at_full_throttle_pulls_through_the_draft_gears() {
     };
     let wagons_resistance =
         |wagons: f64, v: f64| specific(wagons * 100e3, (0.92, 0.0048, 0.000125), v);
-    for (wagons, sparse) in [(100, false), (400, true)] {
+    for (wagons, sparse) in [(99, false), (100, true), (400, true)] {
         let (mut lo, mut hi) = (1.0, 33.0);
         for _ in 0..100 {
             let v = 0.5 * (lo + hi);
@@ -431,11 +434,7 @@ fn a_steady_start_at_full_throttle_pulls_through_the_draft_gears() {
 
 #[test]
 fn a_steady_start_of_999_wagons_takes_sparse_steps() {
-    let heavy_haul = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/heavy_haul_100.toml"
-    ))
-    .unwrap();
+    let heavy_haul = shipped("heavy_haul_100");
     let sc = load(
         &heavy_haul,
         &[
@@ -455,11 +454,7 @@ fn a_steady_start_of_999_wagons_takes_sparse_steps() {
         r.ledger.balance_rel_error
     );
 
-    let start = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/wu_starting.toml"
-    ))
-    .unwrap();
+    let start = shipped("wu_starting");
     let sc = load(
         &start,
         &[
