@@ -40,7 +40,7 @@ impl GearCurve {
         (x - x0) * ((f1 - f0) / (x1 - x0)) + f0
     }
 
-    /// ∫₀^x F dx' [J], for the tests of dissipated energy.
+    /// ∫₀^x F dx' \[J\], for the tests of dissipated energy.
     pub fn integral(&self, x: f64) -> f64 {
         let n = 400;
         let h = x / n as f64;
@@ -55,9 +55,9 @@ impl GearCurve {
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Coupler {
-    /// Free slack x_s [m], each way.
+    /// Free slack x_s \[m\], each way.
     pub slack_m: f64,
-    /// Travel of the draft gear x_t beyond the slack [m].
+    /// Travel of the draft gear x_t beyond the slack \[m\].
     pub travel_m: f64,
     pub loading: GearCurve,
     pub unloading: GearCurve,
@@ -69,7 +69,7 @@ pub struct Coupler {
 }
 
 impl Coupler {
-    /// Coupler force [N], positive in draft, at stroke x [m] and stroke rate ẋ [m/s].
+    /// Coupler force \[N\], positive in draft, at stroke x \[m\] and stroke rate ẋ [m/s].
     #[inline]
     pub fn force<S: Real>(&self, stroke: S, rate: S) -> S {
         let damping = rate * self.damping_nspm;
@@ -93,7 +93,7 @@ impl Coupler {
         (fu + lambda * (fl - fu) + locked) * sign + damping
     }
 
-    /// The stroke [m] at which the coupler at rest (ẋ = 0, the mean of the loading and
+    /// The stroke \[m\] at which the coupler at rest (ẋ = 0, the mean of the loading and
     /// unloading curves) carries `force_n` (draft positive): the end of the slack on the force's
     /// side for a force of zero. The force at rest rises with |x| beyond the slack (the curves
     /// rise, the locked gear is stiffer still), so 60 bisections on [x_s, x_s + x_t + |F|/k_lock]

@@ -177,7 +177,7 @@ impl AxleTable {
     }
 
     /// The value for axle `axle` (0-based) at |curvature| [1/m] (`fraction` of its curve's
-    /// full curvature, for a table without radii), second-axis value and traction force [N];
+    /// full curvature, for a table without radii), second-axis value and traction force \[N\];
     /// 0 for an axle the table leaves out and on straight track.
     #[inline]
     pub fn value(
@@ -212,7 +212,7 @@ impl AxleTable {
         plane(i_c) + (plane(c1) - plane(i_c)) * w_c
     }
 
-    /// Seed 000 Fig. 6: the lateral displacements [m] of the four wheelsets of its locomotive
+    /// Seed 000 Fig. 6: the lateral displacements \[m\] of the four wheelsets of its locomotive
     /// (MEDYNA) over traction force 100-175 kN and speed 10-90 km/h, towards the outer rail
     /// positive, in the curve the paper does not name (no radius axis). The paper has no point
     /// at 175 kN and 50 km/h; the table fills it by linear interpolation between 40 and
@@ -283,13 +283,13 @@ const SEED000_FIG6_MM: [[f64; 4]; 36] = [
 pub enum RadiusDifference {
     /// Equivalent conicity λ: each wheel's radius changes by ±λ u_y.
     Conicity(f64),
-    /// Δr(u_y) = r_outer − r_inner [m] over u_y [m], linear between the points, held beyond;
+    /// Δr(u_y) = r_outer − r_inner \[m\] over u_y \[m\], linear between the points, held beyond;
     /// each wheel's radius changes by ±Δr/2.
     Table(Vec<(f64, f64)>),
 }
 
 impl RadiusDifference {
-    /// The change of the outer wheel's rolling radius at lateral displacement u_y [m] (the
+    /// The change of the outer wheel's rolling radius at lateral displacement u_y \[m\] (the
     /// inner wheel's is its negative).
     #[inline]
     pub fn outer_change_m(&self, uy_m: f64) -> f64 {
@@ -303,7 +303,7 @@ impl RadiusDifference {
 /// The rolling-radius effect: displacement table and its conversion.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RollingRadii {
-    /// u_y [m] per axle, towards the outer rail positive.
+    /// u_y \[m\] per axle, towards the outer rail positive.
     pub displacement: AxleTable,
     pub difference: RadiusDifference,
 }
@@ -311,14 +311,14 @@ pub struct RollingRadii {
 /// The curving effects of a scenario (`[curving]`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Curving {
-    /// e0, half the distance between the contact points of a wheelset [m].
+    /// e0, half the distance between the contact points of a wheelset \[m\].
     pub contact_half_distance_m: f64,
     /// Eq. 2: the rail speeds under inner and outer wheel.
     pub wheel_speed_difference: bool,
     pub rolling_radii: Option<RollingRadii>,
-    /// Δφ_z [rad] per axle (eq. 7).
+    /// Δφ_z \[rad\] per axle (eq. 7).
     pub misalignment: Option<AxleTable>,
-    /// The lag of the traction force the tables are read at [s].
+    /// The lag of the traction force the tables are read at \[s\].
     pub traction_force_lag_s: f64,
 }
 
@@ -327,9 +327,9 @@ pub struct Curving {
 pub struct WheelCurving {
     /// v_rail/v_T under the wheel: 1 ± e0/R with the wheel speed difference, else 1.
     pub rail_speed_ratio: f64,
-    /// ΔR_wh [m].
+    /// ΔR_wh \[m\].
     pub radius_change_m: f64,
-    /// Δφ_z [rad].
+    /// Δφ_z \[rad\].
     pub misalignment_rad: f64,
 }
 
@@ -350,7 +350,7 @@ pub struct CurveSite {
     /// The fraction of the curve's full curvature (1 in the full curve, growing through the
     /// transitions).
     pub fraction: f64,
-    /// Cant [m].
+    /// Cant \[m\].
     pub cant_m: f64,
 }
 
@@ -381,7 +381,7 @@ impl Curving {
 
     /// The curving state of a wheel of axle `axle` (0-based) on the outer rail (`Some(true)`),
     /// the inner (`Some(false)`) or standing for both wheels (`None`), at axle speed v [m/s]
-    /// and traction force F [N] of its vehicle.
+    /// and traction force F \[N\] of its vehicle.
     #[inline]
     pub fn wheel(
         &self,

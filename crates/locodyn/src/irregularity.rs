@@ -88,7 +88,7 @@ impl FraClass {
         }
     }
 
-    /// ∫ G dΩ over [w1, w2] in closed form [m²] (reference §6).
+    /// ∫ G dΩ over [w1, w2] in closed form \[m²\] (reference §6).
     pub fn variance(&self, kind: Kind, w1: f64, w2: f64) -> f64 {
         let c = self.omega_c;
         CM2 * match kind {

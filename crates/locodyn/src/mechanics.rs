@@ -96,7 +96,7 @@ impl Spring {
         }
     }
 
-    /// Elastic energy ∫₀^θ T dθ' [J].
+    /// Elastic energy ∫₀^θ T dθ' \[J\].
     pub fn elastic_energy(&self, twist: f64) -> f64 {
         match &self.law {
             SpringLaw::Linear => 0.5 * self.stiffness_nmprad * twist * twist,
@@ -179,17 +179,17 @@ pub struct Link {
 /// inertia of bogie and wheelsets neglected). A wheelset's change is shared by its wheels.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadTransfer {
-    /// Height of the body's centre of gravity above the rail [m].
+    /// Height of the body's centre of gravity above the rail \[m\].
     pub cg_height_m: f64,
-    /// Height of the vehicle's couplers above the rail [m].
+    /// Height of the vehicle's couplers above the rail \[m\].
     pub coupler_height_m: f64,
     /// ΔN of each wheel per N m of body moment [1/m].
     pub body_per_moment: Vec<f64>,
     /// The links between a mass and the body with their body moment per N of link force,
-    /// ±(h_l − h_cg) [m] (the sign of the force on the body).
+    /// ±(h_l − h_cg) \[m\] (the sign of the force on the body).
     pub body_links: Vec<(usize, f64)>,
     /// Per wheel, the links between its bogie and the body with its ΔN per N of link force,
-    /// ∓h_l (x_ws − x̄_b)/Σ(x − x̄_b)²/n_wheels (the sign of the force on the bogie) [1].
+    /// ∓h_l (x_ws − x̄_b)/Σ(x − x̄_b)²/n_wheels (the sign of the force on the bogie) \[1\].
     pub bogie_links: Vec<Vec<(usize, f64)>>,
 }
 
@@ -236,7 +236,7 @@ pub struct Wheel {
     pub node: usize,
     pub radius_m: f64,
     pub load_n: f64,
-    /// Distance behind the train's front [m], for the rail condition under it.
+    /// Distance behind the train's front \[m\], for the rail condition under it.
     pub offset_m: f64,
     /// The first axle of the train (rail condition: leading axle).
     pub leading: bool,
@@ -357,19 +357,19 @@ pub struct WheelSite<'a> {
 /// A wheel's contact at one instant.
 #[derive(Clone, Copy, Debug)]
 pub struct WheelContact<S> {
-    /// Creep force in rolling direction on the wheel's axle [N], forward positive.
+    /// Creep force in rolling direction on the wheel's axle \[N\], forward positive.
     pub force: S,
     /// Longitudinal slip velocity Ω R − v_rail [m/s].
     pub slip: S,
-    /// The torque arm on the wheel's node, its rolling radius R_wh + ΔR_wh [m].
+    /// The torque arm on the wheel's node, its rolling radius R_wh + ΔR_wh \[m\].
     pub rolling_radius_m: f64,
     /// v_rail − v_axle [m/s]: the speed at which the force works on the wheelset's yaw.
     pub yaw_speed: S,
-    /// The lateral creep force [N], with the lateral slip velocity Δv_y.
+    /// The lateral creep force \[N\], with the lateral slip velocity Δv_y.
     pub lateral_force: S,
     /// The lateral slip velocity Δv_y = Δφ_z v [m/s] (seed 000 eq. 7).
     pub lateral_slip: S,
-    /// The wheel load the force was taken at [N].
+    /// The wheel load the force was taken at \[N\].
     pub load_n: S,
 }
 
@@ -381,7 +381,7 @@ pub struct NetworkProbe<'a, S> {
     pub motors: &'a mut [MotorOutput<S>],
 }
 
-/// Powers of a network at one instant, for the energy ledger [W].
+/// Powers of a network at one instant, for the energy ledger \[W\].
 #[derive(Clone, Copy, Debug)]
 pub struct NetworkPowers<S> {
     pub traction_force: S,
@@ -456,8 +456,8 @@ impl Network {
         }
     }
 
-    /// Force of link k [N] (on `to`; its negative on `from`), its deflection rate [m/s] and
-    /// damper dissipation [W], with the body at speed v.
+    /// Force of link k \[N\] (on `to`; its negative on `from`), its deflection rate [m/s] and
+    /// damper dissipation \[W\], with the body at speed v.
     #[inline]
     pub fn link_force<S: Real>(&self, k: usize, y: &[S], v: S) -> (S, S, S) {
         let l = &self.links[k];
@@ -519,7 +519,7 @@ impl Network {
         }
     }
 
-    /// The wheel load of wheel k [N]: static, plus the load transfer at body moment
+    /// The wheel load of wheel k \[N\]: static, plus the load transfer at body moment
     /// `body_moment` [N m], plus the vertical model's dynamic part.
     #[inline]
     pub fn wheel_load<S: Real>(
@@ -571,7 +571,7 @@ impl Network {
         )
     }
 
-    /// Spring torque [N m], twist rate [rad/s] and damper dissipation [W] at state y.
+    /// Spring torque [N m], twist rate [rad/s] and damper dissipation \[W\] at state y.
     #[inline]
     pub fn spring_torque<S: Real>(&self, k: usize, y: &[S]) -> (S, S, S) {
         let s = &self.springs[k];
@@ -585,7 +585,7 @@ impl Network {
         (elastic + damping, rate, damping * rate)
     }
 
-    /// Creep force of wheel k [N] and its slip velocity [m/s], the body at speed v and under
+    /// Creep force of wheel k \[N\] and its slip velocity [m/s], the body at speed v and under
     /// moment `body_moment`.
     #[inline]
     pub fn wheel_force<S: Real>(
@@ -809,13 +809,13 @@ impl Network {
         p
     }
 
-    /// The total of the drive's translational masses [kg], carried apart from its vehicle's
+    /// The total of the drive's translational masses \[kg\], carried apart from its vehicle's
     /// body.
     pub fn moved_mass_kg(&self) -> f64 {
         self.masses.iter().map(|m| m.mass_kg).sum()
     }
 
-    /// Magnetic energy of the motors [J].
+    /// Magnetic energy of the motors \[J\].
     pub fn magnetic_energy(&self, y: &[f64]) -> f64 {
         self.motors
             .iter()
@@ -827,7 +827,7 @@ impl Network {
     }
 
     /// Kinetic energy of the nodes and masses, elastic energy of the springs, links and
-    /// vertical models [J].
+    /// vertical models \[J\].
     pub fn energies(&self, y: &[f64]) -> (f64, f64) {
         let kin = self
             .nodes

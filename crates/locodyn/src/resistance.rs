@@ -1,4 +1,4 @@
-//! Running resistance of rail vehicles, as a force [N] at speed v [m/s].
+//! Running resistance of rail vehicles, as a force \[N\] at speed v [m/s].
 //!
 //! Every law gives the magnitude R(|v|) ≥ 0 for the speed's magnitude; the train model applies it
 //! against the motion with a standstill regularisation (see `train`). Sources are in
@@ -14,7 +14,7 @@ pub const WENDE_REFERENCE_SPEED_MPS: f64 = 100.0 / 3.6;
 pub enum Resistance {
     /// No running resistance.
     None,
-    /// Davis in SI: R = A + B v + C v² (A [N], B [N s/m], C [N s²/m²]).
+    /// Davis in SI: R = A + B v + C v² (A \[N\], B [N s/m], C [N s²/m²]).
     Davis {
         a_n: f64,
         b_nspm: f64,
@@ -57,7 +57,7 @@ pub enum Resistance {
 }
 
 impl Resistance {
-    /// Resistance magnitude [N] at speed magnitude `speed` [m/s] ≥ 0 and gravity g [m/s²].
+    /// Resistance magnitude \[N\] at speed magnitude `speed` [m/s] ≥ 0 and gravity g [m/s²].
     #[inline]
     pub fn force<S: Real>(&self, speed: S, g: f64) -> S {
         let v00 = WENDE_REFERENCE_SPEED_MPS;

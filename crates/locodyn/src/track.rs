@@ -1,4 +1,4 @@
-//! The line: gradient profile and horizontal curves over the along-track position x [m].
+//! The line: gradient profile and horizontal curves over the along-track position x \[m\].
 //!
 //! Conventions (docs/conventions.md): x grows in the direction of travel; a gradient is rise over
 //! run (tan of the inclination) and positive uphill in the direction of growing x; curvature is
@@ -200,7 +200,7 @@ impl Track {
         self.grad_index(x).map_or(0.0, |i| self.grad_value[i])
     }
 
-    /// Elevation H(x) = ∫ sin α dx relative to the first section start [m].
+    /// Elevation H(x) = ∫ sin α dx relative to the first section start \[m\].
     #[inline]
     pub fn elevation<S: crate::real::Real>(&self, x: S) -> S {
         match self.grad_index(x.re()) {
@@ -221,7 +221,7 @@ impl Track {
         }
     }
 
-    /// Mean elevation over [x_rear, x_front] [m].
+    /// Mean elevation over [x_rear, x_front] \[m\].
     #[inline]
     pub fn mean_elevation(&self, x_front: f64, length: f64) -> f64 {
         (self.elevation_integral(x_front) - self.elevation_integral(x_front - length)) / length
@@ -278,7 +278,7 @@ impl Track {
         }
     }
 
-    /// Cant at x [m].
+    /// Cant at x \[m\].
     #[inline]
     pub fn cant(&self, x: f64) -> f64 {
         match self.curve_piece(x) {
@@ -421,7 +421,7 @@ impl CurveResistance {
         }
     }
 
-    /// W(x) [m].
+    /// W(x) \[m\].
     #[inline]
     pub fn cumulative(&self, x: f64) -> f64 {
         let n = self.x.partition_point(|&s| s <= x);

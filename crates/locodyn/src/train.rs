@@ -76,7 +76,7 @@ impl TractionCharacteristic {
     /// Width of the band below the maximum speed over which the force falls to zero [m/s].
     pub const SPEED_LIMIT_BAND_MPS: f64 = 0.5;
 
-    /// Available tractive force [N] at speed v [m/s].
+    /// Available tractive force \[N\] at speed v [m/s].
     #[inline]
     pub fn available<S: Real>(&self, v: S) -> S {
         let speed = v.abs();
@@ -102,7 +102,7 @@ pub struct Vehicle {
     /// The vehicle type's name in the scenario.
     pub kind: String,
     pub mass_kg: f64,
-    /// Equivalent mass of the rotating parts (wheelsets, drives) [kg].
+    /// Equivalent mass of the rotating parts (wheelsets, drives) \[kg\].
     pub rotating_mass_kg: f64,
     pub length_m: f64,
     pub resistance: Resistance,
@@ -112,7 +112,7 @@ pub struct Vehicle {
     pub heights: Option<BodyHeights>,
 }
 
-/// Heights above the rail of a vehicle's body centre of gravity and of its couplers [m].
+/// Heights above the rail of a vehicle's body centre of gravity and of its couplers \[m\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyHeights {
     pub cg_m: f64,
@@ -122,18 +122,18 @@ pub struct BodyHeights {
 /// The forces on the train at one instant, for the right-hand side and the recorder.
 #[derive(Clone, Copy, Debug)]
 pub struct TrainForces<S> {
-    /// Tractive force at the wheel rims [N].
+    /// Tractive force at the wheel rims \[N\].
     pub traction: S,
-    /// Running and starting resistance against the motion [N] (signed with the motion).
+    /// Running and starting resistance against the motion \[N\] (signed with the motion).
     pub resistance: S,
-    /// Curve resistance against the motion [N].
+    /// Curve resistance against the motion \[N\].
     pub curve_resistance: S,
-    /// Gravity component along the track [N], positive when it pulls backwards (uphill).
+    /// Gravity component along the track \[N\], positive when it pulls backwards (uphill).
     pub gravity: S,
 }
 
 impl<S: Real> TrainForces<S> {
-    /// The net force accelerating the train [N].
+    /// The net force accelerating the train \[N\].
     #[inline]
     pub fn net(&self) -> S {
         self.traction - self.resistance - self.curve_resistance - self.gravity
@@ -144,7 +144,7 @@ impl<S: Real> TrainForces<S> {
 #[derive(Clone, Debug)]
 pub struct PointMassTrain {
     pub vehicles: Vec<Vehicle>,
-    /// Distance of each vehicle's front behind the train's front [m].
+    /// Distance of each vehicle's front behind the train's front \[m\].
     pub offsets_m: Vec<f64>,
     pub total_mass_kg: f64,
     pub effective_mass_kg: f64,
@@ -200,7 +200,7 @@ impl PointMassTrain {
         }
     }
 
-    /// The adhesion limit [N] of vehicle `i`'s traction at time t, front position x and speed v.
+    /// The adhesion limit \[N\] of vehicle `i`'s traction at time t, front position x and speed v.
     #[inline]
     pub fn adhesion_limit<S: Real>(&self, i: usize, t: f64, x: f64, v: S) -> Option<S> {
         let veh = &self.vehicles[i];
@@ -292,20 +292,20 @@ impl PointMassTrain {
         }
     }
 
-    /// Potential energy m g × mean elevation, summed over the vehicles of the rigid train [J].
+    /// Potential energy m g × mean elevation, summed over the vehicles of the rigid train \[J\].
     pub fn potential_energy(&self, x: f64) -> f64 {
         (0..self.vehicles.len())
             .map(|i| self.vehicle_potential_energy(i, x - self.offsets_m[i]))
             .sum()
     }
 
-    /// Potential energy of vehicle i with its front at `front` [J].
+    /// Potential energy of vehicle i with its front at `front` \[J\].
     pub fn vehicle_potential_energy(&self, i: usize, front: f64) -> f64 {
         let veh = &self.vehicles[i];
         veh.mass_kg * self.g * self.track.mean_elevation(front, veh.length_m)
     }
 
-    /// Kinetic energy including the rotating masses [J].
+    /// Kinetic energy including the rotating masses \[J\].
     pub fn kinetic_energy(&self, v: f64) -> f64 {
         0.5 * self.effective_mass_kg * v * v
     }

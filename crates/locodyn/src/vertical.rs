@@ -40,11 +40,11 @@ pub struct VerticalTrack {
 /// The vertical model's outputs at one instant.
 #[derive(Clone, Copy, Debug)]
 pub struct VerticalOutput<S> {
-    /// ΔN, the dynamic part of the wheel load [N].
+    /// ΔN, the dynamic part of the wheel load \[N\].
     pub dynamic_load_n: S,
-    /// ΔN η̇ [W].
+    /// ΔN η̇ \[W\].
     pub track_input_w: S,
-    /// ΔN δ̇ + c_p (u̇_w − u̇_s)² + c_r u̇_r² [W].
+    /// ΔN δ̇ + c_p (u̇_w − u̇_s)² + c_r u̇_r² \[W\].
     pub absorbed_w: S,
 }
 
@@ -97,7 +97,7 @@ impl VerticalTrack {
         }
     }
 
-    /// Energy stored in the masses and the two suspensions [J].
+    /// Energy stored in the masses and the two suspensions \[J\].
     pub fn stored_energy(&self, x: &[f64]) -> f64 {
         0.5 * (self.unsprung_mass_kg * x[1] * x[1]
             + self.primary_stiffness_npm * (x[0] - x[4]).powi(2)

@@ -27,13 +27,13 @@ pub struct Metrics {
     pub adhesion_utilisation_per_axle: Vec<f64>,
     pub max_slip_velocity_mps: Vec<f64>,
     pub speeds: Vec<SpeedReached>,
-    /// RMS of the total tractive force about its mean [N].
+    /// RMS of the total tractive force about its mean \[N\].
     pub tractive_force_rms_n: Option<f64>,
     /// Intervals with an axle's slip velocity above the threshold, per axle and in all.
     pub stick_slip_episodes: usize,
     pub stick_slip_episodes_per_axle: Vec<usize>,
     /// Per slip controller: REDUCE entries less one over the time from the first to the last
-    /// [Hz]; `None` with fewer than two.
+    /// \[Hz\]; `None` with fewer than two.
     pub controller_cycle_frequency_hz: Vec<(String, Option<f64>)>,
 }
 

@@ -90,7 +90,7 @@ fn dominant(system: &System, keep: &[usize], v: faer::MatRef<'_, f64>) -> Vec<St
 /// shares of every vehicle's speed.
 const LISTED_STATES: usize = 6;
 
-/// The dominant states for a message: the first [`LISTED_STATES`] (largest shares first), then
+/// The dominant states for a message: the first six (`LISTED_STATES`, largest shares first), then
 /// how many more there are.
 pub fn listed(states: &[String]) -> String {
     let shown = states[..states.len().min(LISTED_STATES)].join(", ");

@@ -86,7 +86,7 @@ impl Material {
     }
 }
 
-/// Wheel and rail radii at the contact point [m]; `f64::INFINITY` for a straight profile.
+/// Wheel and rail radii at the contact point \[m\]; `f64::INFINITY` for a straight profile.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactGeometry {
     pub wheel_rolling_radius_m: f64,
@@ -107,11 +107,11 @@ impl ContactGeometry {
 /// The contact patch at one wheel load.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Patch {
-    /// Semi-axis in the rolling direction [m].
+    /// Semi-axis in the rolling direction \[m\].
     pub a_m: f64,
-    /// Lateral semi-axis [m].
+    /// Lateral semi-axis \[m\].
     pub b_m: f64,
-    /// Peak pressure [Pa].
+    /// Peak pressure \[Pa\].
     pub peak_pressure_pa: f64,
 }
 
@@ -121,7 +121,7 @@ pub struct HertzContact {
     /// a and b per N^(1/3) [m/N^(1/3)].
     a_per_cbrt_n: f64,
     b_per_cbrt_n: f64,
-    /// The Hertz angle θ with cos θ = |B − A|/(A + B) [rad].
+    /// The Hertz angle θ with cos θ = |B − A|/(A + B) \[rad\].
     pub theta_rad: f64,
     pub m: f64,
     pub n: f64,
@@ -178,7 +178,7 @@ impl HertzContact {
         Self::from_curvatures(a, b, material)
     }
 
-    /// The patch at wheel load N [N] (N ≤ 0: no contact, zero patch).
+    /// The patch at wheel load N \[N\] (N ≤ 0: no contact, zero patch).
     #[inline]
     pub fn patch(&self, wheel_load_n: f64) -> Patch {
         if wheel_load_n <= 0.0 {

@@ -100,7 +100,7 @@ pub enum ContactLaw {
 }
 
 impl ContactLaw {
-    /// Longitudinal creep force [N] at wheel load Q, slip velocity w and speed v, the friction
+    /// Longitudinal creep force \[N\] at wheel load Q, slip velocity w and speed v, the friction
     /// scaled by `mu_scale` (the rail condition): [`ContactLaw::rolling_direction`] without
     /// lateral slip.
     #[inline]
@@ -115,7 +115,7 @@ impl ContactLaw {
             .0
     }
 
-    /// The creep forces in rolling direction and laterally [N] with a lateral slip velocity w_y
+    /// The creep forces in rolling direction and laterally \[N\] with a lateral slip velocity w_y
     /// beside w_x (seed 000 eqs. 5-6): for a curve T = μ(|w|) N w_x/|w| (eq. 6 with
     /// cos(arctan(w_y/w_x)) written as w_x/|w|, so that the sign of w_x survives) and
     /// μ(|w|) N w_y/|w|, for Polach [`Polach::rolling_direction`]. At w_y = 0 exactly
@@ -160,7 +160,7 @@ impl ContactLaw {
         }
     }
 
-    /// The Hertz peak pressure p0 = 3Q/(2π a b) at wheel load Q [Pa]: with the Hertz
+    /// The Hertz peak pressure p0 = 3Q/(2π a b) at wheel load Q \[Pa\]: with the Hertz
     /// geometry its patch at Q, else the law's fixed semi-axes; None for a tabulated curve.
     pub fn peak_pressure_pa(&self, wheel_load_n: f64) -> Option<f64> {
         match self {

@@ -129,7 +129,7 @@ fn shape<S: Real>(eps: S, k_a: f64, k_s: f64) -> S {
 }
 
 impl Polach {
-    /// Longitudinal creep force [N] at wheel load Q [N], slip velocity w = ω r − v [m/s] and
+    /// Longitudinal creep force \[N\] at wheel load Q \[N\], slip velocity w = ω r − v [m/s] and
     /// speed v [m/s]; `mu_scale` multiplies μ0 (rail condition). Positive with w.
     #[inline]
     pub fn longitudinal<S: Real>(
@@ -157,7 +157,7 @@ impl Polach {
         }
     }
 
-    /// The creep forces in rolling direction and laterally [N] with a lateral slip velocity w_y
+    /// The creep forces in rolling direction and laterally \[N\] with a lateral slip velocity w_y
     /// beside the longitudinal w_x (no spin): creeps s = w/v_ref, the combined creep s_c = |s| with
     /// c_jj = sqrt((c11 s_x/s_c)² + (c22 s_y/s_c)²) in ε, μ at the resultant slip velocity
     /// |w| = sqrt(w_x² + w_y²) (seed 000 eq. 5), and the resultant split as F s_x/s_c
@@ -193,7 +193,7 @@ impl Polach {
         (f * cos_x, f * cos_y)
     }
 
-    /// Longitudinal and lateral creep forces [N] for creeps s_x, s_y, spin ψ [1/m] and the
+    /// Longitudinal and lateral creep forces \[N\] for creeps s_x, s_y, spin ψ [1/m] and the
     /// absolute slip velocity w [m/s] at which μ is taken (reference §1.1, §1.2).
     pub fn combined(
         &self,

@@ -44,12 +44,12 @@ impl InductionMachine {
         self.determinant() / (self.stator_inductance_h * self.rotor_inductance_h)
     }
 
-    /// The rotor time constant L_r/R_r [s].
+    /// The rotor time constant L_r/R_r \[s\].
     pub fn rotor_time_constant_s(&self) -> f64 {
         self.rotor_inductance_h / self.rotor_resistance_ohm
     }
 
-    /// Stator and rotor currents from the fluxes [A].
+    /// Stator and rotor currents from the fluxes \[A\].
     #[inline]
     pub fn currents<S: Real>(&self, psi_s: Vector<S>, psi_r: Vector<S>) -> (Vector<S>, Vector<S>) {
         let d = self.determinant();
@@ -102,7 +102,7 @@ impl InductionMachine {
         )
     }
 
-    /// Copper losses 3/2 (R_s |i_s|² + R_r |i_r|²) [W].
+    /// Copper losses 3/2 (R_s |i_s|² + R_r |i_r|²) \[W\].
     #[inline]
     pub fn copper_loss<S: Real>(&self, i_s: Vector<S>, i_r: Vector<S>) -> S {
         ((i_s[0] * i_s[0] + i_s[1] * i_s[1]) * self.stator_resistance_ohm
@@ -110,7 +110,7 @@ impl InductionMachine {
             * 1.5
     }
 
-    /// Magnetic energy 3/4 (Ψs·i_s + Ψr·i_r) [J].
+    /// Magnetic energy 3/4 (Ψs·i_s + Ψr·i_r) \[J\].
     pub fn magnetic_energy(&self, psi_s: Vector<f64>, psi_r: Vector<f64>) -> f64 {
         let (i_s, i_r) = self.currents(psi_s, psi_r);
         0.75 * (psi_s[0] * i_s[0] + psi_s[1] * i_s[1] + psi_r[0] * i_r[0] + psi_r[1] * i_r[1])

@@ -77,7 +77,7 @@ impl Inverter {
 #[derive(Clone, Debug, PartialEq)]
 pub struct VoltsPerHertz {
     pub frequency_hz: f64,
-    /// Final fundamental phase peak voltage [V] (the scenario converts line/phase, RMS/peak).
+    /// Final fundamental phase peak voltage \[V\] (the scenario converts line/phase, RMS/peak).
     pub voltage_v: f64,
     pub frequency_rise_s: f64,
     pub voltage_rise_s: f64,
@@ -116,7 +116,7 @@ fn ramp(t: f64, rise_s: f64) -> f64 {
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldOriented {
     pub rated_rotor_flux_wb: f64,
-    /// Stator current limit, phase peak [A].
+    /// Stator current limit, phase peak \[A\].
     pub max_current_a: f64,
     /// Infinite: none.
     pub max_power_w: f64,
@@ -149,17 +149,17 @@ pub enum MotorModel {
 pub struct MotorOutput<S> {
     /// Shaft torque [N m].
     pub torque_nm: S,
-    /// Power drawn from the DC link (or the motor's own source) [W].
+    /// Power drawn from the DC link (or the motor's own source) \[W\].
     pub input_w: S,
-    /// Losses in the machine [W].
+    /// Losses in the machine \[W\].
     pub motor_loss_w: S,
-    /// Losses in the inverter [W].
+    /// Losses in the inverter \[W\].
     pub converter_loss_w: S,
-    /// Stator current, phase RMS [A] (0 without an electrical model).
+    /// Stator current, phase RMS \[A\] (0 without an electrical model).
     pub stator_current_a: f64,
-    /// Stator frequency [Hz] (0 without an electrical model).
+    /// Stator frequency \[Hz\] (0 without an electrical model).
     pub stator_frequency_hz: f64,
-    /// Stator voltage, phase RMS [V] (0 without an electrical model).
+    /// Stator voltage, phase RMS \[V\] (0 without an electrical model).
     pub stator_voltage_v: f64,
 }
 
@@ -290,7 +290,7 @@ impl MotorModel {
         }
     }
 
-    /// Magnetic energy stored in the machine [J].
+    /// Magnetic energy stored in the machine \[J\].
     pub fn stored_energy(&self, x: &[f64]) -> f64 {
         match self {
             MotorModel::Induction(d) => {

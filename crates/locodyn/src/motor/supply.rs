@@ -20,18 +20,18 @@ use crate::real::{max, min, Real};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct AcSupply {
-    /// Line voltage, RMS [V] (15 kV).
+    /// Line voltage, RMS \[V\] (15 kV).
     pub line_voltage_v: f64,
     pub line_frequency_hz: f64,
-    /// Transformer secondary voltage, RMS [V], at the 4QC.
+    /// Transformer secondary voltage, RMS \[V\], at the 4QC.
     pub secondary_voltage_v: f64,
-    /// Winding resistance referred to the secondary [Ω].
+    /// Winding resistance referred to the secondary \[Ω\].
     pub winding_resistance_ohm: f64,
     pub converter_efficiency: f64,
     pub capacitance_f: f64,
     pub dc_voltage_v: f64,
     pub voltage_bandwidth_hz: f64,
-    /// Secondary current limit, RMS [A].
+    /// Secondary current limit, RMS \[A\].
     pub max_current_a: f64,
     pub current_time_constant_s: f64,
 }
@@ -42,7 +42,7 @@ pub enum Supply {
     Ac(AcSupply),
 }
 
-/// Powers of a supply at one instant [W].
+/// Powers of a supply at one instant \[W\].
 #[derive(Clone, Copy, Debug)]
 pub struct SupplyPowers<S> {
     /// Drawn from the line or catenary.
@@ -122,7 +122,7 @@ impl Supply {
         }
     }
 
-    /// Energy stored in the DC link [J].
+    /// Energy stored in the DC link \[J\].
     pub fn stored_energy(&self, x: &[f64]) -> f64 {
         match self {
             Supply::Dc { .. } => 0.0,

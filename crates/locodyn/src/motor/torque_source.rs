@@ -74,7 +74,7 @@ impl TorqueSource {
         }
     }
 
-    /// Electrical input power for mechanical power T ω [W].
+    /// Electrical input power for mechanical power T ω \[W\].
     #[inline]
     pub fn electrical_power<S: Real>(&self, mechanical_w: S) -> S {
         if mechanical_w.re() >= 0.0 {

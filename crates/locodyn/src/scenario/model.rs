@@ -29,7 +29,7 @@ impl Default for Constants {
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrainSpec {
     pub vehicles: Vec<Vehicle>,
-    /// Position of the train's front on the line at t = 0 [m].
+    /// Position of the train's front on the line at t = 0 \[m\].
     pub initial_position_m: f64,
     pub initial_speed_mps: f64,
     pub curve_resistance: CurveResistanceLaw,
@@ -45,7 +45,7 @@ pub struct TrainSpec {
 /// Two points at the same time make a step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Schedule {
-    /// (time [s], value), sorted by time.
+    /// (time \[s\], value), sorted by time.
     pub points: Vec<(f64, f64)>,
 }
 
@@ -190,7 +190,7 @@ impl ControllerSpec {
         }
     }
 
-    /// The controller's sample period [s].
+    /// The controller's sample period \[s\].
     pub fn sample_period_s(&self) -> f64 {
         match self {
             ControllerSpec::Speed(s) => s.sample_period_s,
@@ -291,9 +291,9 @@ pub struct SolverSettings {
     /// Absolute tolerance as a fraction of each state's nominal magnitude.
     pub atol: f64,
     pub initial_step_s: f64,
-    /// The largest step of the fixed-step methods [s].
+    /// The largest step of the fixed-step methods \[s\].
     pub fixed_step_s: f64,
-    /// How long the fixed-step Rosenbrock method keeps a Jacobian [s].
+    /// How long the fixed-step Rosenbrock method keeps a Jacobian \[s\].
     pub jacobian_interval_s: f64,
     pub max_steps: usize,
     pub initialisation: Initialisation,
@@ -318,7 +318,7 @@ impl Default for SolverSettings {
 #[derive(Clone, Debug, PartialEq)]
 pub struct StopConditions {
     pub time_s: f64,
-    /// Distance travelled from the start [m].
+    /// Distance travelled from the start \[m\].
     pub distance_m: Option<f64>,
     /// Speed reached, from either side [m/s].
     pub speed_mps: Option<f64>,
@@ -340,9 +340,9 @@ pub struct OutputSettings {
 pub struct ChecksSettings {
     /// A controller harmonic this close to a drive mode, relatively, is a bad matching.
     pub matching_tolerance: f64,
-    /// The corrugation wavelengths [m] (seed 001: 25-80 mm).
+    /// The corrugation wavelengths \[m\] (seed 001: 25-80 mm).
     pub corrugation_band_m: (f64, f64),
-    /// The Hertz peak pressure limit [Pa], if the user sets one.
+    /// The Hertz peak pressure limit \[Pa\], if the user sets one.
     pub max_contact_pressure_pa: Option<f64>,
     /// The largest coupling unbalance as a share of the static wheel load (seed 001: 0.005).
     pub max_unbalance: f64,
@@ -396,7 +396,7 @@ pub struct Scenario {
     pub train: TrainSpec,
     pub track: Track,
     pub rail: crate::contact::RailCondition,
-    /// The curving effects on the wheels' contacts, if the scenario has a [curving] section.
+    /// The curving effects on the wheels' contacts, if the scenario has a `[curving]` section.
     pub curving: Option<crate::curving::Curving>,
     /// The wheel-rail contact law, if the scenario gives one.
     pub contact: Option<crate::contact::ContactLaw>,

@@ -88,10 +88,10 @@ pub struct RawConstants {
 }
 
 /// Running resistance of a vehicle. `model` chooses the law; each law takes its own keys:
-/// davis: a [N], b [N s/m], c [N s^2/m^2];
-/// strahl: f0, f2 [permille], dv [speed, default 0];
-/// sauthoff: f0, f1, f2 [permille], dv [speed, default 15 km/h];
-/// traction_unit: f_driving0, f_carrying0, f2 [permille], driving_mass [mass, default all of
+/// davis: a \[N\], b [N s/m], c [N s^2/m^2];
+/// strahl: f0, f2 \[permille\], dv [speed, default 0];
+/// sauthoff: f0, f1, f2 \[permille\], dv [speed, default 15 km/h];
+/// traction_unit: f_driving0, f_carrying0, f2 \[permille\], driving_mass [mass, default all of
 /// the vehicle], dv [default 15 km/h];
 /// specific_kmh (TB/T 1407 form w0 = a + b V + c V^2 in N/kN, V in km/h): a, b, c as plain numbers;
 /// none.
@@ -292,7 +292,7 @@ pub struct RawMotor {
     /// Torque command at the motor shaft (a wheel-slip controller modulates it); not for a
     /// motor under open-loop V/f control.
     pub torque: Option<Q>,
-    /// A [motor_types] name; without it the motor is ideal (its torque is the command).
+    /// A `[motor_types]` name; without it the motor is ideal (its torque is the command).
     #[serde(rename = "type")]
     pub kind: Option<SStr>,
 }
@@ -388,13 +388,13 @@ pub struct RawDrive {
     pub motors: Vec<RawMotor>,
     /// The vertical wheel-track model of the drive's wheels (dynamic wheel load).
     pub vertical: Option<RawVertical>,
-    /// The contact law of this drive's wheels, in place of the scenario's [contact] (seed 000
+    /// The contact law of this drive's wheels, in place of the scenario's `[contact]` (seed 000
     /// gives each wheelset its own equivalent friction curve).
     pub contact: Option<RawContact>,
 }
 
 /// A trailing load for `locodyn curve`: `trailing` (a mass) of one `vehicle` type, or a
-/// `consist` as in [train]; on a `gradient` and an optional curve `radius`, with the
+/// `consist` as in `[train]`; on a `gradient` and an optional curve `radius`, with the
 /// `starting_acceleration` required at the first movement and an optional
 /// `rotating_mass_factor` of the trailing load (default: each vehicle's own).
 #[derive(Clone, Debug, Deserialize, JsonSchema)]
@@ -610,7 +610,7 @@ pub struct RawTrain {
     /// How the couplers' slack stands at the start: "centred" (default), "bunched" (every
     /// coupler at the buff end of its slack) or "stretched" (at the draft end).
     pub initial_slack: Option<SStr>,
-    /// A [couplers] name: every vehicle gets one longitudinal DOF, coupled by this coupler.
+    /// A `[couplers]` name: every vehicle gets one longitudinal DOF, coupled by this coupler.
     /// Without it the train is one rigid mass.
     pub coupler: Option<SStr>,
     /// Per-position changes: `{ at = 17, vehicle = "empty" }`, `{ at = "3-5", coupler = "stiff" }`
@@ -919,7 +919,7 @@ pub struct RawScenario {
     /// The static traction calculation of `locodyn curve`.
     #[serde(default)]
     pub curve: RawCurveSection,
-    /// Drive networks by name; their wheels drive the train through the [contact] law.
+    /// Drive networks by name; their wheels drive the train through the `[contact]` law.
     #[serde(default)]
     pub drives: BTreeMap<String, RawDrive>,
     /// Motor types by name, used by the drives' motors.
@@ -928,7 +928,7 @@ pub struct RawScenario {
     /// Supplies of the inverters by name.
     #[serde(default)]
     pub supplies: BTreeMap<String, RawSupply>,
-    /// Coupler types by name, used by [train].
+    /// Coupler types by name, used by `[train]`.
     #[serde(default)]
     pub couplers: BTreeMap<String, RawCoupler>,
     #[serde(default)]

@@ -22,7 +22,7 @@ pub struct AdhesionPlant {
     pub speed_ratio: f64,
     /// The drive's inertia reflected to the node, Σ J_j (ω_j/ω_node)² [kg m²].
     pub inertia_kgm2: f64,
-    /// The static load of the drive's wheels [N].
+    /// The static load of the drive's wheels \[N\].
     pub wheel_load_n: f64,
 }
 
@@ -170,7 +170,7 @@ impl AdhesionController {
         self.gradient_spm
     }
 
-    /// The observed adhesion force [N] (peak) or 0.
+    /// The observed adhesion force \[N\] (peak) or 0.
     pub fn adhesion_force_n(&self) -> f64 {
         self.force_n
     }

@@ -550,7 +550,7 @@ pub struct VehicleAxle {
 pub struct VehicleControlSpec {
     pub name: String,
     pub sample_period_s: f64,
-    /// The driver's tractive-force demand over time [N]: notches as steps, ramps as slopes.
+    /// The driver's tractive-force demand over time \[N\]: notches as steps, ramps as slopes.
     pub force: Schedule,
     /// The tractive-effort cap over speed, (speed m/s, force N), linear between points.
     pub max_force: Vec<(f64, f64)>,
@@ -603,7 +603,7 @@ impl VehicleControl {
         self.state
     }
 
-    /// The tractive-force demand after the speed cap and the target taper [N].
+    /// The tractive-force demand after the speed cap and the target taper \[N\].
     pub fn force_n(&self) -> f64 {
         self.force_n
     }

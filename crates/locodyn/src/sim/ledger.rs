@@ -18,7 +18,7 @@
 
 use super::system::{LedgerTerm, System};
 
-/// Work, dissipation and energy changes of a run [J].
+/// Work, dissipation and energy changes of a run \[J\].
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnergyLedger {
     pub traction_work_j: f64,
@@ -41,19 +41,19 @@ pub struct EnergyLedger {
     pub electrical_energy_change_j: f64,
     /// E_electrical − W_motor − D_motors − D_converters − ΔE_electric.
     pub electrical_residual_j: f64,
-    /// Energy taken up by the couplers (elastic and hysteresis) [J].
+    /// Energy taken up by the couplers (elastic and hysteresis) \[J\].
     pub coupler_work_j: f64,
-    /// Work of the track irregularity on the vertical wheel-track models [J].
+    /// Work of the track irregularity on the vertical wheel-track models \[J\].
     pub track_input_work_j: f64,
-    /// Taken up by their contacts and dissipated by their suspensions [J].
+    /// Taken up by their contacts and dissipated by their suspensions \[J\].
     pub vertical_absorbed_j: f64,
-    /// Work of the creep forces on the wheelsets' yaw in curves [J].
+    /// Work of the creep forces on the wheelsets' yaw in curves \[J\].
     pub curving_yaw_work_j: f64,
     /// ΔE_kin + ΔE_pot − W_traction + D_resistance + D_curve.
     pub residual_j: f64,
     /// |residual| divided by the largest term of the balance.
     pub balance_rel_error: f64,
-    /// The energy scale of the ledger's quadratures [J] ([`System::energy_scale_j`]): their
+    /// The energy scale of the ledger's quadratures \[J\] ([`System::energy_scale_j`]): their
     /// absolute tolerance is the solver's atol times it.
     pub energy_scale_j: f64,
     /// W_gravity + ΔE_pot: the integrated gravity work against the potential energy.

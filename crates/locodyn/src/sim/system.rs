@@ -16,7 +16,7 @@ use crate::scenario::{Scenario, Schedule};
 use crate::track::CurveResistance;
 use crate::train::{PointMassTrain, TrainForces};
 
-/// Index of the front position x [m].
+/// Index of the front position x \[m\].
 pub const X: usize = 0;
 /// Index of the speed v [m/s].
 pub const V: usize = 1;
@@ -154,7 +154,7 @@ pub struct Inputs {
     pub throttle_limit: f64,
     /// Torque command of every drive motor, in the order of the drives and their motors [N m].
     pub motor_torque_nm: Vec<f64>,
-    /// An external force on the lead vehicle [N], forward positive: zero in a run; the load
+    /// An external force on the lead vehicle \[N\], forward positive: zero in a run; the load
     /// that holds a drive at an operating point it could not keep by itself (the modal
     /// analysis at a chosen traction or slip, as on a roller rig). Its work counts as traction
     /// work in the ledger.
@@ -613,7 +613,7 @@ impl System {
         }
     }
 
-    /// The sum of the wheels' creep forces [N] and their mean slip velocity [m/s] at (t, y);
+    /// The sum of the wheels' creep forces \[N\] and their mean slip velocity [m/s] at (t, y);
     /// (0, 0) without wheels.
     pub fn wheel_totals(&self, t: f64, y: &[f64]) -> (f64, f64) {
         let (mut force, mut slip, mut count) = (0.0, 0.0, 0usize);
@@ -683,7 +683,7 @@ impl System {
     }
 
     /// The inertia of node `node`'s drive reflected to it, Σ J_j (ω_j/ω_node)² over the nodes
-    /// joined to it [kg m²], and the static load of the drive's wheels [N].
+    /// joined to it [kg m²], and the static load of the drive's wheels \[N\].
     pub fn reflected_inertia_and_load(&self, node: &str) -> Option<(f64, f64)> {
         let net = self
             .networks
@@ -754,7 +754,7 @@ impl System {
         &self.nominal
     }
 
-    /// The ledger's energy scale [J]: the train's kinetic energy at 10 m/s. The solver holds the
+    /// The ledger's energy scale \[J\]: the train's kinetic energy at 10 m/s. The solver holds the
     /// ledger's quadratures to an absolute tolerance of atol times it.
     pub fn energy_scale_j(&self) -> f64 {
         self.energy_scale_j
@@ -1215,7 +1215,7 @@ impl System {
         m
     }
 
-    /// The force of coupler j [N] (draft positive) and its stroke rate [m/s].
+    /// The force of coupler j \[N\] (draft positive) and its stroke rate [m/s].
     #[inline]
     pub fn coupler_force<S: Real>(&self, chain: &Chain, j: usize, y: &[S]) -> (S, S) {
         let rate = y[self.vehicle_speed_index(j)] - y[self.vehicle_speed_index(j + 1)];
@@ -1457,7 +1457,7 @@ impl System {
         }
     }
 
-    /// Kinetic energy of the vehicles' bodies with their rotating masses [J] (the drives'
+    /// Kinetic energy of the vehicles' bodies with their rotating masses \[J\] (the drives'
     /// nodes and masses count in their networks' energies).
     pub fn kinetic_energy(&self, y: &[f64]) -> f64 {
         match &self.chain {
@@ -1471,7 +1471,7 @@ impl System {
         }
     }
 
-    /// Potential energy of the vehicles [J].
+    /// Potential energy of the vehicles \[J\].
     pub fn potential_energy(&self, y: &[f64]) -> f64 {
         (0..self.train.vehicles.len())
             .map(|i| {
@@ -1481,7 +1481,7 @@ impl System {
             .sum()
     }
 
-    /// Magnetic energy of the motors and energy of the DC links at state y [J].
+    /// Magnetic energy of the motors and energy of the DC links at state y \[J\].
     pub fn electrical_energy(&self, y: &[f64]) -> f64 {
         let motors: f64 = self.networks.iter().map(|n| n.magnetic_energy(y)).sum();
         let links: f64 = self
