@@ -283,7 +283,9 @@ fn balanced_strokes_carry_the_forces_of_a_steady_acceleration() {
         for j in 1..=21usize {
             y[stroke(j)] = if j % 2 == 0 { 2e-3 } else { -1e-3 };
         }
-        let a = system.balanced_strokes(0.0, &mut y, &system.default_inputs());
+        let a = system
+            .balanced_strokes(0.0, &mut y, &system.default_inputs())
+            .expect("a train on couplers");
         assert!((a / a_exact - 1.0).abs() < 1e-12, "{a} against {a_exact}");
         let mut carried = 0.0;
         for j in 1..=21usize {

@@ -118,11 +118,11 @@ fn solve_with(
         let mut balanced = y0.to_vec();
         let mut at = |z: &mut [f64]| {
             let inputs = place(z, &mut balanced);
-            let a = system.balanced_strokes(0.0, &mut balanced, &inputs);
+            let a = system.balanced_strokes(0.0, &mut balanced, &inputs)?;
             for (k, &i) in free.iter().enumerate() {
                 z[k] = balanced[i];
             }
-            a
+            Some(a)
         };
         if unknown == SteadyUnknown::Speed {
             // The unknowns that are the vehicles' speeds behind the first.
@@ -139,7 +139,8 @@ fn solve_with(
                 }
                 at(z)
             };
-            if let Some(v) = balancing_speed(z[n - 1], |v| accel(v, &mut z.clone())) {
+            let accel_at = |v| accel(v, &mut z.clone()).unwrap_or(f64::NAN);
+            if let Some(v) = balancing_speed(z[n - 1], accel_at) {
                 accel(v, &mut z);
             }
         } else {
@@ -690,7 +691,7 @@ fn solve_dense(jac: &[f64], r: &[f64], m: usize, n: usize) -> Option<Vec<f64>> {
 /// An operating point held by an external load (as on a roller rig) for the modal analysis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum HeldTarget {
-    /// The sum of the wheels' creep forces [N].
+    /// The sum of the wheels' creep forces \[N\].
     Traction(f64),
     /// The wheels' mean slip velocity [m/s].
     Slip(f64),

@@ -1231,11 +1231,9 @@ impl System {
     /// depend on its stroke, so from a bunched or stretched train no step can take a gear out
     /// of its slack to the force its vehicles need. A stroke already carrying its force (within
     /// 1e-9 of the largest) is kept, and so are the others where no stroke carries it. Returns
-    /// a [m/s²] (NaN without couplers).
-    pub fn balanced_strokes(&self, t: f64, y: &mut [f64], inputs: &Inputs) -> f64 {
-        let Some(c) = &self.chain else {
-            return f64::NAN;
-        };
+    /// a [m/s²]; None, and y as it was, for a train without couplers.
+    pub fn balanced_strokes(&self, t: f64, y: &mut [f64], inputs: &Inputs) -> Option<f64> {
+        let c = self.chain.as_ref()?;
         let nv = self.train.vehicles.len();
         let mut dy = vec![0.0; y.len()];
         // The traction units' lags at their commands first: the force the train needs is the
@@ -1274,7 +1272,7 @@ impl System {
                 y[c.stroke0 + j] = x;
             }
         }
-        a
+        Some(a)
     }
 
     /// Whether the train is a chain of vehicles on couplers.
