@@ -161,6 +161,69 @@ fn a_negative_traction_demand_is_a_located_error() {
     }
 }
 
+/// A controller's quantities that only make sense above zero are located errors, not runs of a
+/// wrong case: a wheel-slip or adhesion controller's wheel radius of 0 m ran SD1 with the
+/// circumferential speed taken as zero, and a speed controller's negative target held the
+/// train at rest without a word.
+#[test]
+fn a_controller_quantity_out_of_its_range_is_a_located_error() {
+    let sd1 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/sd1.toml"
+    ))
+    .unwrap();
+    let slope_seeker = with_slope_seeker(&sd1);
+    let freight = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/freight_start.toml"
+    ))
+    .unwrap();
+    let cases: [(&str, &str, &str); 6] = [
+        (
+            &sd1,
+            "controllers.wsc.radius=\"0 m\"",
+            "`controllers.wsc.radius` must be > 0, found 0 m",
+        ),
+        (
+            &slope_seeker,
+            "controllers.ss.radius=\"-0.625 m\"",
+            "`controllers.ss.radius` must be > 0, found -0.625 m",
+        ),
+        (
+            &slope_seeker,
+            "controllers.ss.test_amplitude=\"0 N*m\"",
+            "`controllers.ss.test_amplitude` must be > 0, found 0 N*m",
+        ),
+        (
+            &slope_seeker,
+            "controllers.ss.desired_gradient=\"-0.02 s/m\"",
+            "`controllers.ss.desired_gradient` must be > 0",
+        ),
+        (
+            &freight,
+            "controllers.cruise.target_speed=\"-50 km/h\"",
+            "`controllers.cruise.target_speed` must be ≥ 0, found -13.88",
+        ),
+        (
+            START,
+            "controllers.vcu.axles[0].radius=\"0 m\"",
+            "must be > 0, found 0 m",
+        ),
+    ];
+    for (text, set, expected) in cases {
+        let e = single_error(text, &[set]);
+        assert!(e.message.contains(expected), "{set}: {}", e.message);
+        assert!(
+            matches!(&e.origin, scenario::Origin::CommandLine { arg } if arg == set),
+            "{set}: {:?}",
+            e.origin
+        );
+    }
+    // A speed controller may hold the train at rest.
+    let o = vec![Override::parse("controllers.cruise.target_speed=\"0 km/h\"").unwrap()];
+    assert!(scenario::load("f.toml", &freight, o).is_ok());
+}
+
 /// A scenario built in code is held to the same: a negative demand, VCU force or force limit is
 /// an error of the run's set-up, not a panic in a controller's clamp (the slope seeker's) or a
 /// command silently clamped (the VCU's).

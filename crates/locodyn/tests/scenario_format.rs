@@ -329,6 +329,29 @@ fn contact_sections_are_validated() {
     assert!(scenario::load_contact("c.toml", &ok).is_ok());
 }
 
+/// Resistance coefficients and adhesion laws hold to their ranges at the value's place: a
+/// negative `mu0` of Nouvion's law once drove a high-speed train backwards at 22 km/h, and a
+/// negative resistance pushed the train, both without a word.
+#[test]
+fn resistance_and_adhesion_values_out_of_their_range_are_errors() {
+    let cases = [
+        ("vehicles.wagon.resistance.f0=\"-1.4 permille\"", "`vehicles.wagon.resistance.f0` must be ≥ 0"),
+        ("vehicles.loco.resistance={ model = \"davis\", a = \"1 kN\", c = \"-6 N*s^2/m^2\" }", "`vehicles.loco.resistance.c` must be ≥ 0"),
+        ("vehicles.loco.traction.adhesion={ law = \"nouvion\", mu0 = -0.33, axles = 4 }", "`vehicles.loco.traction.adhesion.mu0` must be > 0, found -0.33"),
+        ("vehicles.loco.traction.adhesion={ law = \"hyperbolic\", mu0 = 0.3, k = \"-0.01 h/km\", axles = 4 }", "`vehicles.loco.traction.adhesion.k` must be ≥ 0"),
+        ("vehicles.loco.traction.adhesion={ law = \"general\", a = 7.5, b = \"0 km/h\", axles = 4 }", "`vehicles.loco.traction.adhesion.b` must be > 0"),
+    ];
+    for (set, expected) in cases {
+        let e = single_error(BASE, &[set]);
+        assert!(e.message.contains(expected), "{set}: {}", e.message);
+        assert_eq!(e.origin, Origin::CommandLine { arg: set.into() }, "{set}");
+    }
+    // Zero is a resistance coefficient's lower end, and the laws' defaults stay valid.
+    assert!(load(BASE, &["vehicles.wagon.resistance.f0=\"0 permille\""]).is_ok());
+    let general = "vehicles.loco.traction.adhesion={ law = \"general\", a = 7.5, b = \"44 km/h\", c = 0.161, axles = 4 }";
+    assert!(load(BASE, &[general]).is_ok());
+}
+
 #[test]
 fn a_curve_needs_at_least_two_speed_steps() {
     let e = single_error(BASE, &["curve.max_speed=0.1 km/h"]);

@@ -268,6 +268,21 @@ impl<'a> Lower<'a> {
             }
         }
     }
+
+    /// A required quantity that must be > 0 (or ≥ 0 with `allow_zero`).
+    fn required_positive(
+        &mut self,
+        q: &Option<Q>,
+        expect: Expect,
+        field: &str,
+        at: Range<usize>,
+        allow_zero: bool,
+    ) -> Option<f64> {
+        match q {
+            Some(q) => self.positive(q, expect, field, allow_zero),
+            None => self.required(q, expect, field, at),
+        }
+    }
 }
 
 fn example(e: Expect) -> &'static str {
@@ -323,17 +338,17 @@ fn lower_resistance(
         0 => {
             l.unused(&given, &["a", "b", "c"], &name, at.clone());
             Resistance::Davis {
-                a_n: l.required(&r.a, Expect::FORCE, &f("a"), at.clone())?,
-                b_nspm: l.opt(&r.b, Expect::FORCE_PER_SPEED, &f("b"), 0.0)?,
-                c_ns2pm2: l.opt(&r.c, Expect::FORCE_PER_SPEED2, &f("c"), 0.0)?,
+                a_n: l.required_positive(&r.a, Expect::FORCE, &f("a"), at.clone(), true)?,
+                b_nspm: l.opt_positive(&r.b, Expect::FORCE_PER_SPEED, &f("b"), 0.0, true)?,
+                c_ns2pm2: l.opt_positive(&r.c, Expect::FORCE_PER_SPEED2, &f("c"), 0.0, true)?,
             }
         }
         1 => {
             l.unused(&given, &["f0", "f2", "dv"], &name, at.clone());
             Resistance::Strahl {
                 mass_kg: mass,
-                f0: l.required(&r.f0, ratio, &f("f0"), at.clone())?,
-                f2: l.required(&r.f2, ratio, &f("f2"), at.clone())?,
+                f0: l.required_positive(&r.f0, ratio, &f("f0"), at.clone(), true)?,
+                f2: l.required_positive(&r.f2, ratio, &f("f2"), at.clone(), true)?,
                 dv_mps: l.opt(&r.dv, Expect::SPEED, &f("dv"), 0.0)?,
             }
         }
@@ -341,9 +356,9 @@ fn lower_resistance(
             l.unused(&given, &["f0", "f1", "f2", "dv"], &name, at.clone());
             Resistance::Sauthoff {
                 mass_kg: mass,
-                f0: l.required(&r.f0, ratio, &f("f0"), at.clone())?,
-                f1: l.opt(&r.f1, ratio, &f("f1"), 0.0)?,
-                f2: l.required(&r.f2, ratio, &f("f2"), at.clone())?,
+                f0: l.required_positive(&r.f0, ratio, &f("f0"), at.clone(), true)?,
+                f1: l.opt_positive(&r.f1, ratio, &f("f1"), 0.0, true)?,
+                f2: l.required_positive(&r.f2, ratio, &f("f2"), at.clone(), true)?,
                 dv_mps: l.opt(&r.dv, Expect::SPEED, &f("dv"), dv_default)?,
             }
         }
@@ -369,9 +384,15 @@ fn lower_resistance(
             Resistance::TractionUnit {
                 driving_mass_kg: driving,
                 carrying_mass_kg: mass - driving,
-                f_driving0: l.required(&r.f_driving0, ratio, &f("f_driving0"), at.clone())?,
-                f_carrying0: l.opt(&r.f_carrying0, ratio, &f("f_carrying0"), 0.0)?,
-                f2: l.required(&r.f2, ratio, &f("f2"), at.clone())?,
+                f_driving0: l.required_positive(
+                    &r.f_driving0,
+                    ratio,
+                    &f("f_driving0"),
+                    at.clone(),
+                    true,
+                )?,
+                f_carrying0: l.opt_positive(&r.f_carrying0, ratio, &f("f_carrying0"), 0.0, true)?,
+                f2: l.required_positive(&r.f2, ratio, &f("f2"), at.clone(), true)?,
                 dv_mps: l.opt(&r.dv, Expect::SPEED, &f("dv"), dv_default)?,
             }
         }
@@ -379,9 +400,9 @@ fn lower_resistance(
             l.unused(&given, &["a", "b", "c"], &name, at.clone());
             Resistance::SpecificKmh {
                 mass_kg: mass,
-                a: l.required(&r.a, Expect::RATIO, &f("a"), at.clone())?,
-                b: l.opt(&r.b, Expect::RATIO, &f("b"), 0.0)?,
-                c: l.opt(&r.c, Expect::RATIO, &f("c"), 0.0)?,
+                a: l.required_positive(&r.a, Expect::RATIO, &f("a"), at.clone(), true)?,
+                b: l.opt_positive(&r.b, Expect::RATIO, &f("b"), 0.0, true)?,
+                c: l.opt_positive(&r.c, Expect::RATIO, &f("c"), 0.0, true)?,
             }
         }
         _ => {
@@ -691,19 +712,19 @@ fn lower_adhesion(
         0 => AdhesionSource::Empirical(AdhesionLaw::CurtiusKniffler),
         1 => AdhesionSource::Empirical(AdhesionLaw::Kother),
         2 => AdhesionSource::Empirical(AdhesionLaw::Nouvion {
-            mu0: l.required(&a.mu0, Expect::RATIO, &f("mu0"), at.clone())?,
+            mu0: l.required_positive(&a.mu0, Expect::RATIO, &f("mu0"), at.clone(), false)?,
         }),
         3 => AdhesionSource::Empirical(AdhesionLaw::Hyperbolic {
-            mu0: l.required(&a.mu0, Expect::RATIO, &f("mu0"), at.clone())?,
-            k_per_kmh: l.required(&a.k, PER_SPEED, &f("k"), at.clone())? / 3.6,
+            mu0: l.required_positive(&a.mu0, Expect::RATIO, &f("mu0"), at.clone(), false)?,
+            k_per_kmh: l.required_positive(&a.k, PER_SPEED, &f("k"), at.clone(), true)? / 3.6,
         }),
         4 => AdhesionSource::Empirical(AdhesionLaw::TbtSs),
         5 => AdhesionSource::Empirical(AdhesionLaw::TbtDf4),
         6 => AdhesionSource::Empirical(AdhesionLaw::General {
-            a: l.required(&a.a, Expect::RATIO, &f("a"), at.clone())?,
-            b_kmh: l.required(&a.b, Expect::SPEED, &f("b"), at.clone())? * 3.6,
-            c: l.opt(&a.c, Expect::RATIO, &f("c"), 0.0)?,
-            w: l.opt(&a.w, Expect::RATIO, &f("w"), 1.0)?,
+            a: l.required_positive(&a.a, Expect::RATIO, &f("a"), at.clone(), true)?,
+            b_kmh: l.required_positive(&a.b, Expect::SPEED, &f("b"), at.clone(), false)? * 3.6,
+            c: l.opt_positive(&a.c, Expect::RATIO, &f("c"), 0.0, true)?,
+            w: l.opt_positive(&a.w, Expect::RATIO, &f("w"), 1.0, false)?,
         }),
         _ => {
             let Some(law) = contact else {
@@ -969,11 +990,12 @@ pub(super) fn lower_contact(l: &mut Lower, c: &RawContact, section: &str) -> Opt
                 &format!("{section}.hertz.rail_radius"),
                 false,
             )?;
-            let q = l.required(
+            let q = l.required_positive(
                 &c.reference_load,
                 Expect::FORCE,
                 &format!("{section}.reference_load"),
                 at.clone(),
+                false,
             )?;
             let mat = Material {
                 youngs_modulus_pa: 2.0 * g * (1.0 + nu),
@@ -2414,11 +2436,12 @@ fn lower_controllers(
             continue;
         }
         if kind == 0 {
-            let target = l.required(
+            let target = l.required_positive(
                 &c.target_speed,
                 Expect::SPEED,
                 &f("target_speed"),
                 at.clone(),
+                true,
             );
             let kp = l.opt_positive(&c.gain_p, GAIN_P, &f("gain_p"), 0.5, true);
             let ki = l.opt_positive(&c.gain_i, GAIN_I, &f("gain_i"), 0.02, true);
@@ -2482,7 +2505,8 @@ fn lower_controllers(
             }
         }
         let node = name_of(l, &c.speed_node, "speed_node", &nodes, "node");
-        let radius = l.required(&c.radius, Expect::LENGTH, &f("radius"), at.clone());
+        let radius =
+            l.required_positive(&c.radius, Expect::LENGTH, &f("radius"), at.clone(), false);
         let reference = match &c.reference {
             None => Some(SlipReference::Ground),
             Some(r) => match r.get() {

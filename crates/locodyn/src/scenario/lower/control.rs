@@ -367,7 +367,7 @@ pub(super) fn lower_adhesion_control(
     };
     let motor = named(l, &c.motor, "motor", &motors);
     let node = named(l, &c.speed_node, "speed_node", &nodes);
-    let radius = l.required(&c.radius, Expect::LENGTH, &f("radius"), at.clone());
+    let radius = l.required_positive(&c.radius, Expect::LENGTH, &f("radius"), at.clone(), false);
     let demand = match &c.demand {
         Some(q) => l.positive(q, Expect::TORQUE, &f("demand"), true).map(Some),
         None => Some(None),
@@ -417,11 +417,12 @@ pub(super) fn lower_adhesion_control(
             _ => None,
         }
     } else {
-        let amp = l.required(
+        let amp = l.required_positive(
             &c.test_amplitude,
             Expect::TORQUE,
             &f("test_amplitude"),
             at.clone(),
+            false,
         );
         let freq = l.opt_positive(
             &c.test_frequency,
@@ -437,11 +438,12 @@ pub(super) fn lower_adhesion_control(
             0.2,
             false,
         );
-        let k = l.required(
+        let k = l.required_positive(
             &c.desired_gradient,
             GRADIENT,
             &f("desired_gradient"),
             at.clone(),
+            false,
         );
         let rate = l.opt_positive(
             &c.reference_rate,

@@ -86,18 +86,14 @@ pub(in crate::scenario) fn lower_supplies(
         let before = l.errors.len();
         let supply = if kind == 0 {
             reject(l, &given, &["voltage"], "a DC supply");
-            let v = l.required(&s.voltage, Expect::VOLTAGE, &f("voltage"), at.clone());
-            let v = v.filter(|&v| {
-                v > 0.0 || {
-                    l.err(
-                        at.clone(),
-                        format!("`{}` must be > 0 V", f("voltage")),
-                        None,
-                    );
-                    false
-                }
-            });
-            v.map(|voltage_v| Supply::Dc { voltage_v })
+            l.required_positive(
+                &s.voltage,
+                Expect::VOLTAGE,
+                &f("voltage"),
+                at.clone(),
+                false,
+            )
+            .map(|voltage_v| Supply::Dc { voltage_v })
         } else {
             reject(
                 l,
@@ -116,9 +112,8 @@ pub(in crate::scenario) fn lower_supplies(
                 ],
                 "an AC supply",
             );
-            let need = |l: &mut Lower, q: &Option<Q>, e: Expect, k: &str| match q {
-                Some(q) => l.positive(q, e, &f(k), false),
-                None => l.required(q, e, &f(k), at.clone()),
+            let need = |l: &mut Lower, q: &Option<Q>, e: Expect, k: &str| {
+                l.required_positive(q, e, &f(k), at.clone(), false)
             };
             let line = l.opt_positive(&s.voltage, Expect::VOLTAGE, &f("voltage"), 15e3, false);
             let freq = l.opt_positive(
@@ -293,9 +288,8 @@ fn lower_motor_type(
             }
         }
     };
-    let need = |l: &mut Lower, q: &Option<Q>, e: Expect, k: &str| match q {
-        Some(q) => l.positive(q, e, &f(k), false),
-        None => l.required(q, e, &f(k), at.clone()),
+    let need = |l: &mut Lower, q: &Option<Q>, e: Expect, k: &str| {
+        l.required_positive(q, e, &f(k), at.clone(), false)
     };
     if kind == 0 {
         reject(
