@@ -60,7 +60,8 @@ enum Command {
         #[arg(long)]
         no_report: bool,
     },
-    /// Validate a scenario without running it.
+    /// Validate a scenario without running it: the file, and what a run sets up before its
+    /// first step (controllers, the steady start, the recorded signals).
     Check {
         scenario: PathBuf,
         #[command(flatten)]
@@ -569,6 +570,12 @@ fn print_modes(m: &locodyn::analysis::modes::Modes, json: bool) {
 fn cmd_check(path: &Path, set: &[String]) -> ExitCode {
     match load(Some(path), set) {
         Ok((sc, _)) => {
+            // What a run would refuse before its first step: the controllers' set-up, the
+            // steady start, the recorded signals' names.
+            if let Err(e) = sim::check(&sc) {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
             let mass: f64 = sc.train.vehicles.iter().map(|v| v.mass_kg).sum();
             println!(
                 "{}: ok ({} vehicles, {:.1} t, stop at {} s)",

@@ -129,6 +129,31 @@ fn check_reports_file_line_column_and_suggestion() {
     assert!(o.status.success());
 }
 
+/// `check` refuses what a run would refuse before its first step, not only what the file
+/// reader does: an unknown recorded signal passed `check` and failed `run`, and so did a steady
+/// start that has no solution.
+#[test]
+fn check_refuses_what_the_run_would_refuse_before_its_first_step() {
+    let check = |file: String, set: &str| {
+        let o = locodyn()
+            .args(["check", &file, "--set", set])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{set}");
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let err = check(
+        scenario("freight_start.toml"),
+        "output.signals=[\"v_mps\", \"v_kmh\"]",
+    );
+    assert!(
+        err.contains("output.signals: unknown signal `v_kmh` (did you mean `v_mps`?)"),
+        "{err}"
+    );
+    let err = check(benchmark("sd1.toml"), "train.initial_speed=\"0 km/h\"");
+    assert!(err.contains("steady-state initialisation"), "{err}");
+}
+
 #[test]
 fn a_failed_run_exits_nonzero_and_keeps_its_outputs() {
     let out = temp_dir("failure");

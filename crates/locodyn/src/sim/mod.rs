@@ -11,5 +11,5 @@ pub mod steady;
 pub mod system;
 
 pub use ledger::EnergyLedger;
-pub use run::{run, Failure, RunResult, SetupError, SolverStats, StopReason, TimeSeries};
+pub use run::{check, run, Failure, RunResult, SetupError, SolverStats, StopReason, TimeSeries};
 pub use system::{Inputs, LedgerTerm, SignalBuffers, System};

@@ -605,43 +605,48 @@ struct Recorder {
     next_index: u64,
 }
 
+/// The columns a run records: every signal, or `t_s` and those of `output.signals` (by index
+/// into `all_names`); an unknown name is an error with the nearest known one.
+fn select_signals(
+    all_names: &[String],
+    wanted: Option<&[Located<String>]>,
+) -> Result<Vec<usize>, SetupError> {
+    let Some(list) = wanted else {
+        return Ok((0..all_names.len()).collect());
+    };
+    let mut idx = vec![0]; // t_s always first
+    for located in list {
+        let w = &located.value;
+        match all_names.iter().position(|n| n == w) {
+            Some(0) => {}
+            Some(i) => idx.push(i),
+            None => {
+                let help = crate::text::nearest(w, all_names.iter().map(|s| s.as_str()), 3)
+                    .map(|s| format!(" (did you mean `{s}`?)"))
+                    .unwrap_or_default();
+                return Err(SetupError(format!(
+                    "{}: output.signals: unknown signal `{w}`{help}; available: {}",
+                    located.origin,
+                    all_names.join(", ")
+                )));
+            }
+        }
+    }
+    Ok(idx)
+}
+
 impl Recorder {
     fn new(
-        all_names: Vec<String>,
-        wanted: Option<&[Located<String>]>,
+        all_names: &[String],
+        selected: Vec<usize>,
         interval: f64,
         capacity: usize,
         buffers: SignalBuffers,
-    ) -> Result<Recorder, SetupError> {
-        let selected: Vec<usize> = match wanted {
-            None => (0..all_names.len()).collect(),
-            Some(list) => {
-                let mut idx = vec![0]; // t_s always first
-                for located in list {
-                    let w = &located.value;
-                    match all_names.iter().position(|n| n == w) {
-                        Some(0) => {}
-                        Some(i) => idx.push(i),
-                        None => {
-                            let help =
-                                crate::text::nearest(w, all_names.iter().map(|s| s.as_str()), 3)
-                                    .map(|s| format!(" (did you mean `{s}`?)"))
-                                    .unwrap_or_default();
-                            return Err(SetupError(format!(
-                                "{}: output.signals: unknown signal `{w}`{help}; available: {}",
-                                located.origin,
-                                all_names.join(", ")
-                            )));
-                        }
-                    }
-                }
-                idx
-            }
-        };
+    ) -> Recorder {
         let names = selected.iter().map(|&i| all_names[i].clone()).collect();
         let every_signal =
             selected.len() == all_names.len() && selected.iter().enumerate().all(|(k, &i)| k == i);
-        Ok(Recorder {
+        Recorder {
             every_signal,
             scratch: vec![0.0; all_names.len()],
             buffers,
@@ -649,7 +654,7 @@ impl Recorder {
             series: TimeSeries::new(names, capacity),
             interval,
             next_index: 0,
-        })
+        }
     }
 
     fn next_time(&self) -> f64 {
@@ -684,10 +689,18 @@ impl Recorder {
     }
 }
 
-/// Runs a scenario. `progress` is called now and then with the simulated time.
-pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, SetupError> {
+/// What a run sets up before its clock starts: the system, its controllers and the initial
+/// state (the steady start's, where the scenario asks for one), and which signals it records.
+struct Prepared {
+    system: System,
+    controllers: Controllers,
+    y0: Vec<f64>,
+    names: Vec<String>,
+    selected: Vec<usize>,
+}
+
+fn prepare(sc: &Scenario) -> Result<Prepared, SetupError> {
     let system = System::new(sc);
-    let n = system.len();
     let mut controllers = Controllers::new(&sc.controllers, &system)?;
 
     // Initial state.
@@ -709,18 +722,44 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Se
             }
         }
     }
-    let x_start = y0[X];
+    let mut names = system.signal_names();
+    names.extend(controllers.signal_names());
+    let selected = select_signals(&names, sc.output.signals.as_deref())?;
+    Ok(Prepared {
+        system,
+        controllers,
+        y0,
+        names,
+        selected,
+    })
+}
 
-    let mut all_names = system.signal_names();
-    all_names.extend(controllers.signal_names());
+/// Checks that a scenario can run, without running it: everything a run sets up before its
+/// first step (the controllers' set-up, the steady start where the scenario asks for one, the
+/// names of the recorded signals), with the run's errors.
+pub fn check(sc: &Scenario) -> Result<(), SetupError> {
+    prepare(sc).map(|_| ())
+}
+
+/// Runs a scenario. `progress` is called now and then with the simulated time.
+pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, SetupError> {
+    let Prepared {
+        system,
+        mut controllers,
+        y0,
+        names,
+        selected,
+    } = prepare(sc)?;
+    let n = system.len();
+    let x_start = y0[X];
     let capacity = ((sc.stop.time_s / sc.output.interval_s) as usize + 2).min(1 << 24);
     let mut recorder = Recorder::new(
-        all_names,
-        sc.output.signals.as_deref(),
+        &names,
+        selected,
         sc.output.interval_s,
         capacity,
         system.signal_buffers(),
-    )?;
+    );
 
     let clock = Instant::now();
     let mut transitions = Vec::new();
