@@ -181,7 +181,14 @@ fn te_at(c: &TractionCurve, v: f64) -> f64 {
 }
 
 pub fn run(sc: &Scenario, out: Option<PathBuf>, json_out: bool) -> Result<(), String> {
-    let c = traction_curve(sc, &sc.curve);
+    let c = traction_curve(sc, &sc.curve)?;
+    if !sc.drives.is_empty() {
+        let names: Vec<&str> = sc.drives.iter().map(|d| d.name.as_str()).collect();
+        eprintln!(
+            "warning: the drive networks ({}) are not part of the static curve, which counts the traction units only",
+            names.join(", ")
+        );
+    }
     let out = out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}_curve", sc.name)));
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     write_csv(&out.join("curve.csv"), sc, &c).map_err(|e| format!("curve.csv: {e}"))?;

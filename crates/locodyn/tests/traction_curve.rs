@@ -24,7 +24,7 @@ fn de10000k() -> Scenario {
 #[test]
 fn de10000k_starting_effort_transition_speed_and_power_limited_points() {
     let sc = de10000k();
-    let c = traction_curve(&sc, &sc.curve);
+    let c = traction_curve(&sc, &sc.curve).expect("a train with traction units");
     let (m, g, p) = (70e3, 9.81, 430e3);
     // F_adh(0) = m g (0.161 + 7.5/44) = 227.61 kN.
     let f0 = m * g * (0.161 + 7.5 / 44.0);
@@ -85,7 +85,7 @@ load_cases = [{ name = "10 wagons on 5 permille", consist = ["10 * wagon"], grad
 #[test]
 fn balancing_speed_on_a_grade_matches_the_closed_form() {
     let sc = load(POWER_LOCO, &[]);
-    let c = traction_curve(&sc, &sc.curve);
+    let c = traction_curve(&sc, &sc.curve).expect("a train with traction units");
     let (a, b, cc) = (2e3 + 10.0 * 1e3, 40.0 + 10.0 * 20.0, 5.0 + 10.0 * 1.0);
     let m = 100e3 + 800e3;
     let sin = 0.005 / (1.0f64 + 0.005 * 0.005).sqrt();
@@ -103,7 +103,7 @@ fn balancing_speed_on_a_grade_matches_the_closed_form() {
 #[test]
 fn max_trailing_load_matches_the_closed_form() {
     let sc = load(POWER_LOCO, &[]);
-    let c = traction_curve(&sc, &sc.curve);
+    let c = traction_curve(&sc, &sc.curve).expect("a train with traction units");
     let g = 9.81;
     let sin = 0.005 / (1.0f64 + 0.005 * 0.005).sqrt();
     let a_req = 0.1;
@@ -139,7 +139,7 @@ target_speed = "72 km/h"
 load_cases = [{ consist = ["4 * car"] }]
 "#;
     let sc = load(text, &[]);
-    let c = traction_curve(&sc, &sc.curve);
+    let c = traction_curve(&sc, &sc.curve).expect("a train with traction units");
     let (me, f, v) = (300e3, 200e3, 20.0);
     let lc = &c.load_cases[0];
     assert!((lc.time_to_speed_s.unwrap() - me * v / f).abs() < 1e-9);
@@ -161,7 +161,7 @@ fn the_dynamic_run_settles_at_the_static_balancing_speed() {
     ))
     .unwrap();
     let sc = load(&text, &["stop.time=3000 s", "stop.speed=400 km/h"]);
-    let c = traction_curve(&sc, &sc.curve);
+    let c = traction_curve(&sc, &sc.curve).expect("a train with traction units");
     let vb = c.load_cases[0].balancing_speed_mps.unwrap();
     let r = locodyn::sim::run(&sc, &mut |_| {}).unwrap();
     assert!(
@@ -169,4 +169,27 @@ fn the_dynamic_run_settles_at_the_static_balancing_speed() {
         "{} vs {vb}",
         r.final_state[1]
     );
+}
+
+/// A train without a traction unit has no static curve: the reader's scenarios whose
+/// locomotive is modelled by drive networks (the default start, SD1) once gave a curve of zero
+/// at every speed and a hauling capacity of 0 t, without a word; now an error names the drives.
+#[test]
+fn a_train_without_traction_units_has_no_curve_and_says_why() {
+    let sd1 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/sd1.toml"
+    ))
+    .unwrap();
+    let sc = load(&sd1, &[]);
+    let e = traction_curve(&sc, &sc.curve).expect_err("no traction unit");
+    assert!(e.contains("the train of `sd1` has no traction unit"), "{e}");
+    assert!(
+        e.contains("its drive networks (axle1) are not part of the static curve"),
+        "{e}"
+    );
+    // Without drives either, only the first half.
+    let sc = load(&sd1, &["drives={}", "controllers={}"]);
+    let e = traction_curve(&sc, &sc.curve).expect_err("no traction unit");
+    assert!(!e.contains("drive networks"), "{e}");
 }

@@ -235,8 +235,28 @@ fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     0.5 * (a + b)
 }
 
-/// Computes the traction curve of a scenario's traction units.
-pub fn traction_curve(sc: &Scenario, spec: &CurveSpec) -> TractionCurve {
+/// Computes the traction curve of a scenario's traction units; an error for a train without
+/// one, whose curve would be zero at every speed (drive networks, `[drives]`, are not part of
+/// the static curve: their tractive effort comes from a run).
+pub fn traction_curve(sc: &Scenario, spec: &CurveSpec) -> Result<TractionCurve, String> {
+    if !sc.train.vehicles.iter().any(|v| v.traction.is_some()) {
+        let drives = if sc.drives.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; its drive networks ({}) are not part of the static curve: their tractive effort comes from `locodyn run`",
+                sc.drives
+                    .iter()
+                    .map(|d| d.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        return Err(format!(
+            "the train of `{}` has no traction unit (a vehicle with `traction = {{ max_force, power, ... }}`), so its tractive-effort curve is zero{drives}",
+            sc.name
+        ));
+    }
     let system = System::new(sc);
     let units = Units {
         units: system.train().traction_units().map(|(i, _)| i).collect(),
@@ -345,10 +365,10 @@ pub fn traction_curve(sc: &Scenario, spec: &CurveSpec) -> TractionCurve {
         })
         .collect();
 
-    TractionCurve {
+    Ok(TractionCurve {
         starting_tractive_effort_n: units.tractive_effort(0.0),
         transition_speed_mps,
         points,
         load_cases,
-    }
+    })
 }
