@@ -162,6 +162,10 @@ pub fn run(a: &SweepArgs) -> ExitCode {
         Ok(x) => x,
         Err(e) => return fail(e),
     };
+    // A metric to draw that sweep.csv does not have fails before any run.
+    if let Some(Err(e)) = a.metric.as_deref().map(metric_column) {
+        return fail(e);
+    }
     if let Some((i, r)) = runs
         .iter()
         .enumerate()
@@ -307,6 +311,16 @@ pub fn run(a: &SweepArgs) -> ExitCode {
     }
 }
 
+/// The index of `metric` among the sweep.csv metrics.
+fn metric_column(metric: &str) -> Result<usize, String> {
+    METRICS.iter().position(|m| *m == metric).ok_or_else(|| {
+        format!(
+            "--metric `{metric}`: not a sweep.csv metric; choose one of {}",
+            METRICS.join(", ")
+        )
+    })
+}
+
 /// Draws `metric` against the first varied value, one line per combination of the others.
 fn plot(
     out: &Path,
@@ -315,12 +329,7 @@ fn plot(
     runs: &[Vec<String>],
     rows: &[(usize, Vec<String>)],
 ) -> Result<(), String> {
-    let Some(k) = METRICS.iter().position(|m| *m == metric) else {
-        return Err(format!(
-            "--metric `{metric}`: not a sweep.csv metric; choose one of {}",
-            METRICS.join(", ")
-        ));
-    };
+    let k = metric_column(metric)?;
     let x_of = |v: &str| locodyn::units::parse_quantity(v).map(|q| q.value).ok();
     let mut lines: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for (i, m) in rows {

@@ -761,6 +761,30 @@ fn sweeps_are_deterministic_and_complete() {
         .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("run 2"));
+
+    // A metric to draw that sweep.csv lacks fails before any run (it used to after all).
+    let out = temp_dir("no_metric");
+    let o = locodyn()
+        .args([
+            "sweep",
+            "--quiet",
+            "--vary",
+            "rail.mu0=0.3,0.25",
+            "--metric",
+            "speed",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--metric `speed`: not a sweep.csv metric"),
+        "{err}"
+    );
+    assert!(!out.join("sweep.csv").exists());
 }
 
 /// A "measurement" made from a run itself, every 5th sample with 1 kN added to the force:
