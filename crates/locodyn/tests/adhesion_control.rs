@@ -4,6 +4,8 @@
 //! at walking pace, where the combined correction's slip threshold is as large as the speed,
 //! the tracker delivers far more. The slope seeker reaches the demand once the rail recovers.
 
+mod common;
+
 use locodyn::contact::ContactLaw;
 use locodyn::scenario::{self, Override, Scenario};
 use locodyn::sim::{self, RunResult};
@@ -40,11 +42,7 @@ fn mean(r: &RunResult, name: &str, from: f64, to: f64) -> f64 {
 
 /// SD1 with its controller section replaced by `controller`.
 fn sd1(controller: &str) -> String {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1.toml"
-    ))
-    .unwrap();
+    let text = common::shipped("benchmarks/sd1.toml");
     let (i, j) = (
         text.find("[controllers.wsc]").unwrap(),
         text.find("[solver]").unwrap(),
@@ -64,13 +62,7 @@ initial_slip = "0.1 m/s"
 #[test]
 fn on_sd1_the_tracker_holds_the_peak_of_the_low_adhesion() {
     // The shipped SD1 with its combined-correction controller.
-    let cc = run(&load(
-        &std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../benchmarks/sd1.toml"
-        ))
-        .unwrap(),
-    ));
+    let cc = run(&load(&common::shipped("benchmarks/sd1.toml")));
     let sc = load(&sd1(TRACKER));
     let mat = run(&sc);
     // The peak of the low curve (μ0 = 0.25 of 0.40) at 60 km/h, both wheels, by scanning it.

@@ -2,6 +2,8 @@
 //! fixed 6 mm semi-axes of the seed-002 drive at 147.15 kN: 1951 MPa), the coupling unbalance of
 //! seed-001 eq. 3, and summary.json carrying every check.
 
+mod common;
+
 use locodyn::analysis::checks::{design_checks, Check, Status};
 use locodyn::analysis::metrics::metrics;
 use locodyn::scenario::{self, Override, Scenario};
@@ -25,20 +27,11 @@ fn run_check(sc: &Scenario, name: &str) -> Check {
 }
 
 fn sd1() -> String {
-    std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1.toml"
-    ))
-    .unwrap()
+    common::shipped("benchmarks/sd1.toml")
 }
 
 fn wu_drive() -> String {
-    std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/wu_drive.toml"
-    ))
-    .unwrap()
-    .replace(
+    common::shipped("scenarios/wu_drive.toml").replace(
         "[solver]",
         "[checks]\nmax_contact_pressure = \"1.5 GPa\"\n\n[solver]",
     )
@@ -201,11 +194,7 @@ fn the_damping_check_knows_what_ros2_damps() {
 /// check says so with what to try; the adaptive run closes within 1e-4 and passes.
 #[test]
 fn the_energy_balance_check_flags_a_ledger_that_does_not_close() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/mueller_straight.toml"
-    ))
-    .unwrap();
+    let text = common::shipped("scenarios/mueller_straight.toml");
     let check = |sc: &Scenario| run_check(sc, "energy_balance");
     let c = check(&load(&text, &["solver.method=\"ros2_low_damping\""]));
     assert_eq!(c.status, Status::Warning, "{:?}", c.messages);
@@ -220,11 +209,7 @@ fn the_energy_balance_check_flags_a_ledger_that_does_not_close() {
 /// says why. The same residual against a tolerance a million million times tighter warns.
 #[test]
 fn the_energy_balance_check_passes_a_residual_within_the_solvers_tolerance() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/heavy_haul_100.toml"
-    ))
-    .unwrap();
+    let text = common::shipped("scenarios/heavy_haul_100.toml");
     let sc = load(&text, &["stop.time=\"10 ms\""]);
     let r = sim::run(&sc, &mut |_| {}).unwrap();
     assert!(r.ledger.balance_rel_error > 1e-4, "{:?}", r.ledger);

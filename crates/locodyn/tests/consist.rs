@@ -2,6 +2,8 @@
 //! slack run-in, the hysteresis loop of a draft gear, distributed power, per-position changes,
 //! and the ledger of a 100-wagon train.
 
+mod common;
+
 use locodyn::coupler::Coupler;
 use locodyn::scenario::{self, Override, Scenario};
 use locodyn::sim::{self, RunResult};
@@ -22,8 +24,7 @@ fn run(sc: &Scenario) -> RunResult {
 
 /// The text of the shipped scenario `scenarios/<name>.toml`.
 fn shipped(name: &str) -> String {
-    let path = format!("{}/../../scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+    common::shipped(&format!("scenarios/{name}.toml"))
 }
 
 fn column<'a>(r: &'a RunResult, name: &str) -> &'a [f64] {

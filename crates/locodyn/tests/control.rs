@@ -3,6 +3,8 @@
 //! the seed-000 limits (1.08 km/h on the first, 0.72 km/h on the second wheelset below 6 km/h);
 //! without the limits the wheelsets spin up. Noisy sensors: a run is the same for the same seed.
 
+mod common;
+
 use locodyn::scenario::{self, Override, Scenario};
 use locodyn::sim::{self, RunResult};
 
@@ -128,11 +130,7 @@ fn a_negative_traction_demand_is_a_located_error() {
         e.message
     );
 
-    let sd1 = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1.toml"
-    ))
-    .unwrap();
+    let sd1 = common::shipped("benchmarks/sd1.toml");
     let braking = sd1.replace("torque = \"8904.1096 N*m\"", "torque = \"-8904.1096 N*m\"");
     assert_ne!(braking, sd1);
     let slope_seeker = with_slope_seeker(&braking);
@@ -167,17 +165,9 @@ fn a_negative_traction_demand_is_a_located_error() {
 /// train at rest without a word.
 #[test]
 fn a_controller_quantity_out_of_its_range_is_a_located_error() {
-    let sd1 = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1.toml"
-    ))
-    .unwrap();
+    let sd1 = common::shipped("benchmarks/sd1.toml");
     let slope_seeker = with_slope_seeker(&sd1);
-    let freight = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/freight_start.toml"
-    ))
-    .unwrap();
+    let freight = common::shipped("scenarios/freight_start.toml");
     let cases: [(&str, &str, &str); 6] = [
         (
             &sd1,
@@ -229,11 +219,7 @@ fn a_controller_quantity_out_of_its_range_is_a_located_error() {
 /// command silently clamped (the VCU's).
 #[test]
 fn a_negative_traction_demand_built_in_code_is_a_setup_error() {
-    let sd1 = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1.toml"
-    ))
-    .unwrap();
+    let sd1 = common::shipped("benchmarks/sd1.toml");
     let slope_seeker = with_slope_seeker(&sd1);
     for (text, name) in [(&sd1, "wsc"), (&slope_seeker, "ss")] {
         let mut sc = load(text, &["stop.time=\"0.1 s\""]);

@@ -4,6 +4,8 @@
 //! and the record kept. The fixed-step Rosenbrock methods ros2 and ros2_low_damping: second
 //! order, L-stable where RK4 chatters, and a Jacobian whose varying entries are found in the run.
 
+mod common;
+
 use locodyn::scenario::{self, Override, Scenario};
 use locodyn::sim::{self, RunResult, StopReason};
 
@@ -16,11 +18,7 @@ fn load(text: &str, set: &[&str]) -> Scenario {
 }
 
 fn sd1() -> String {
-    std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1.toml"
-    ))
-    .unwrap()
+    common::shipped("benchmarks/sd1.toml")
 }
 
 fn mean(r: &RunResult, name: &str, from: f64, to: f64) -> f64 {
@@ -219,11 +217,7 @@ fn ros2_follows(a: &RunResult, sc: &Scenario) {
 /// varying. With them renewed only at the probes' constants the run blew up at 85 s.
 #[test]
 fn ros2_renews_the_entries_that_only_the_run_makes_vary() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/eu11_straight.toml"
-    ))
-    .unwrap();
+    let text = common::shipped("scenarios/eu11_straight.toml");
     let r = sim::run(
         &load(&text, &["solver.method=\"ros2_low_damping\""]),
         &mut |_| {},

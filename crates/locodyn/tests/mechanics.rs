@@ -1,6 +1,8 @@
 //! Drive networks: closed-form frequencies, energy conservation, the exact Jacobian against
 //! finite differences, and SD1's steady state and modal structure.
 
+mod common;
+
 use locodyn::analysis::modes::{self, at_initial_steady_state};
 use locodyn::scenario::{self, Override, Scenario};
 use locodyn::sim::{self, System};
@@ -14,11 +16,7 @@ fn load(text: &str, set: &[&str]) -> Scenario {
 }
 
 fn sd1_open() -> Scenario {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1_open.toml"
-    ))
-    .unwrap();
+    let text = common::shipped("benchmarks/sd1_open.toml");
     load(&text, &[])
 }
 
@@ -289,11 +287,7 @@ fn closed_loop_sd1_readheres_and_larger_reduction_slopes_slip_less() {
 
 /// The frequency of the first mode whose most energetic state is `state`, at `set`.
 fn wu_frequency(set: &[&str], state: &str) -> f64 {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/wu_drive.toml"
-    ))
-    .unwrap();
+    let text = common::shipped("scenarios/wu_drive.toml");
     let (_, _, m) = at_initial_steady_state(&load(&text, set)).expect("steady");
     m.modes
         .iter()
@@ -333,11 +327,7 @@ fn seed002_wheelset_frequencies_against_the_coupling_stiffness() {
 #[test]
 fn held_operating_points_deliver_their_target_and_the_falling_branch_undamps_the_drive() {
     use locodyn::sim::steady::HeldTarget;
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/wu_drive.toml"
-    ))
-    .unwrap();
+    let text = common::shipped("scenarios/wu_drive.toml");
     let sc = load(&text, &[]);
     let (system, y, _) =
         modes::at_operating_point(&sc, Some(HeldTarget::Traction(80e3))).expect("held");

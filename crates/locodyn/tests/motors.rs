@@ -3,6 +3,8 @@
 //! source keeps to its envelope and efficiency, the field-oriented drive delivers its command from
 //! an AC supply, and every ledger closes.
 
+mod common;
+
 use locodyn::motor::{InductionControl, MotorModel};
 use locodyn::scenario::{self, Override, Scenario};
 use locodyn::sim::{self, RunResult};
@@ -16,11 +18,7 @@ fn load(text: &str, set: &[&str]) -> Scenario {
 }
 
 fn eu11_text() -> String {
-    std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/eu11_straight.toml"
-    ))
-    .unwrap()
+    common::shipped("scenarios/eu11_straight.toml")
 }
 
 fn run(sc: &Scenario) -> RunResult {
@@ -281,11 +279,7 @@ fn motor_input_errors_say_what_and_where() {
 /// and corrects the slip of the adhesion drop, and the ledger closes.
 #[test]
 fn slip_controller_commands_a_field_oriented_motor() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1.toml"
-    ))
-    .unwrap();
+    let text = common::shipped("benchmarks/sd1.toml");
     let machine = FOC_AC
         .split("[motor_types.eu11_asm]")
         .nth(1)

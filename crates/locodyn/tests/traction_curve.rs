@@ -1,6 +1,8 @@
 //! `analysis::curve` against hand calculations (seed 003's DE10000K, reference §10.1) and
 //! closed forms.
 
+mod common;
+
 use locodyn::analysis::traction_curve;
 use locodyn::scenario::{self, Override, Scenario};
 
@@ -13,11 +15,7 @@ fn load(text: &str, set: &[&str]) -> Scenario {
 }
 
 fn de10000k() -> Scenario {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/de10000k.toml"
-    ))
-    .unwrap();
+    let text = common::shipped("scenarios/de10000k.toml");
     load(&text, &[])
 }
 
@@ -155,11 +153,7 @@ load_cases = [{ consist = ["4 * car"] }]
 /// balancing speed.
 #[test]
 fn the_dynamic_run_settles_at_the_static_balancing_speed() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/hst_8000kw.toml"
-    ))
-    .unwrap();
+    let text = common::shipped("scenarios/hst_8000kw.toml");
     let sc = load(&text, &["stop.time=3000 s", "stop.speed=400 km/h"]);
     let c = traction_curve(&sc, &sc.curve).expect("a train with traction units");
     let vb = c.load_cases[0].balancing_speed_mps.unwrap();
@@ -176,11 +170,7 @@ fn the_dynamic_run_settles_at_the_static_balancing_speed() {
 /// at every speed and a hauling capacity of 0 t, without a word; now an error names the drives.
 #[test]
 fn a_train_without_traction_units_has_no_curve_and_says_why() {
-    let sd1 = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1.toml"
-    ))
-    .unwrap();
+    let sd1 = common::shipped("benchmarks/sd1.toml");
     let sc = load(&sd1, &[]);
     let e = traction_curve(&sc, &sc.curve).expect_err("no traction unit");
     assert!(e.contains("the train of `sd1` has no traction unit"), "{e}");

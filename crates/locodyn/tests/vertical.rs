@@ -2,6 +2,8 @@
 //! two-mass system, and a run over an FRA class-5 track whose dynamic wheel load averages to the
 //! static one, with the ledger closing through the track's work.
 
+mod common;
+
 use locodyn::analysis::modes::at_initial_steady_state;
 use locodyn::scenario::{self, Override, Scenario};
 use locodyn::sim;
@@ -17,11 +19,7 @@ fn load(text: &str, set: &[&str]) -> Scenario {
 /// SD1's open drive with a vertical model on its wheels (seed-001 Table 3 track) and a class-5
 /// irregularity over the first 2 km.
 fn text() -> String {
-    let base = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../benchmarks/sd1_open.toml"
-    ))
-    .unwrap();
+    let base = common::shipped("benchmarks/sd1_open.toml");
     base.replace(
         "{ name = \"contact1\", node = \"wheel1\", radius = \"0.625 m\", load = \"105000 N\", leading = true }",
         "{ name = \"contact1\", node = \"wheel1\", radius = \"0.625 m\", load = \"105000 N\", leading = true, side = \"left\" }",

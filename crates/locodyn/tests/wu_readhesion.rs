@@ -4,16 +4,14 @@
 //! longitudinal natural frequencies, 17 and 24 Hz in the paper (Figs. 10c-d); the ledger closes
 //! in every run.
 
+mod common;
+
 use locodyn::analysis::spectrum::{amplitude_spectrum, derivative};
 use locodyn::scenario::{self, Override};
 use locodyn::sim::{self, RunResult};
 
 fn run(reduction_rate: f64) -> RunResult {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/wu_readhesion.toml"
-    ))
-    .unwrap();
+    let text = common::shipped("scenarios/wu_readhesion.toml");
     let o = vec![Override::parse(&format!(
         "controllers.wsc.reduction_rate={reduction_rate} N*m/s"
     ))

@@ -23,6 +23,13 @@ pub fn shipped_scenarios() -> Vec<(String, String)> {
     out
 }
 
+/// The text of a shipped file, by its path from the repository's root
+/// (`benchmarks/sd1.toml`).
+pub fn shipped(path: &str) -> String {
+    let full = format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&full).unwrap_or_else(|e| panic!("{full}: {e}"))
+}
+
 /// An error has a message and, in a file, a line, column and span within `text`.
 pub fn assert_located(e: &ScenarioError, text: &str) {
     match &e.origin {
