@@ -164,6 +164,7 @@ figure {{ margin: 1em 0; }} svg {{ max-width: 100%; height: auto; }}
     h += "<h2>Metrics</h2><table>\n";
     for key in [
         "average_starting_acceleration_mps2",
+        "mean_acceleration_mps2",
         "adhesion_utilisation",
         "max_slip_velocity_mps",
         "time_to_speed_s",

@@ -40,13 +40,14 @@ pub struct SweepArgs {
 
 /// The metrics of sweep.csv, after the varied values: deterministic figures of summary.json
 /// (its timing is left out, so the same input gives the same file whatever --jobs is).
-const METRICS: [&str; 12] = [
+const METRICS: [&str; 13] = [
     "stop_reason",
     "final_time_s",
     "final_speed_mps",
     "distance_m",
     "max_speed_mps",
     "average_starting_acceleration_mps2",
+    "mean_acceleration_mps2",
     "adhesion_utilisation_mean",
     "max_slip_velocity_mps",
     "tractive_force_rms_n",
@@ -144,6 +145,7 @@ fn run_one(name: &str, text: &str, set: &[String]) -> Result<Vec<String>, String
         num(&s["distance_m"]),
         num(&s["max_speed_mps"]),
         num(&s["average_starting_acceleration_mps2"]),
+        num(&s["mean_acceleration_mps2"]),
         num(&s["adhesion_utilisation"]["mean"]),
         max_slip,
         num(&s["tractive_force_rms_n"]),

@@ -105,6 +105,7 @@ pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
             "messages": c.messages,
         })).collect::<Vec<_>>(),
         "average_starting_acceleration_mps2": m.average_starting_acceleration_mps2,
+        "mean_acceleration_mps2": m.mean_acceleration_mps2,
         "adhesion_utilisation": {
             "mean": m.adhesion_utilisation_mean,
             "per_axle": m.adhesion_utilisation_per_axle,

@@ -116,6 +116,7 @@ fn summary_json_carries_every_check_and_metric() {
     );
     for key in [
         "average_starting_acceleration_mps2",
+        "mean_acceleration_mps2",
         "adhesion_utilisation",
         "max_slip_velocity_mps",
         "time_to_speed_s",

@@ -41,6 +41,13 @@ speeds = ["10 m/s", "20 m/s"]
     let r = sim::run(&sc, &mut |_| {}).unwrap();
     let m = metrics(&sc, &r);
     assert!((m.average_starting_acceleration_mps2 - 0.2).abs() < 1e-9);
+    // From rest the run's mean acceleration is a_v; from 5 m/s with the same force it is a_v
+    // less 5 m/s over the time, which a_v is not.
+    assert!((m.mean_acceleration_mps2 - 0.2).abs() < 1e-9);
+    let moving = load(text, &["train.initial_speed=\"5 m/s\""]);
+    let mm = metrics(&moving, &sim::run(&moving, &mut |_| {}).unwrap());
+    assert!((mm.mean_acceleration_mps2 - 0.2).abs() < 1e-9, "{mm:?}");
+    assert!((mm.average_starting_acceleration_mps2 - (0.2 + 5.0 / 60.0)).abs() < 1e-9);
     let s = &m.speeds[0];
     assert!((s.time_s.unwrap() - 50.0).abs() < 1e-6, "{s:?}");
     // Linear interpolation of x between samples 0.5 s apart: error at most a h²/8 = 6 mm.

@@ -534,6 +534,7 @@ mod tests {
     fn metrics_with(cycle_hz: f64) -> Metrics {
         Metrics {
             average_starting_acceleration_mps2: 0.0,
+            mean_acceleration_mps2: 0.0,
             adhesion_utilisation_mean: None,
             adhesion_utilisation_per_axle: Vec::new(),
             max_slip_velocity_mps: Vec::new(),

@@ -5,6 +5,7 @@
 //! time series; one whose signals were not recorded is `None`.
 
 use crate::scenario::Scenario;
+use crate::sim::system::V;
 use crate::sim::{RunResult, System};
 
 /// The time and distance from the start at which the lead vehicle first reached a speed.
@@ -21,6 +22,9 @@ pub struct Metrics {
     /// v_end/t_end [m/s²]: seed 002's a_v, "the ratio of the final operating speed of the
     /// locomotive to the simulation time" (its runs start at a low speed, which counts in).
     pub average_starting_acceleration_mps2: f64,
+    /// (v_end − v_start)/t_end [m/s²]: the run's mean acceleration, which a_v is only for a
+    /// start from rest (SD1, starting at 60 km/h and slowing, has an a_v of 1.64 m/s²).
+    pub mean_acceleration_mps2: f64,
     /// Mean over the samples with traction of Σ F / Σ F_available; per axle Σ F_k / Σ F_avail,k
     /// over its samples with traction.
     pub adhesion_utilisation_mean: Option<f64>,
@@ -123,7 +127,12 @@ pub fn metrics(sc: &Scenario, r: &RunResult) -> Metrics {
     let t_end = r.final_time_s;
     Metrics {
         average_starting_acceleration_mps2: if t_end > 0.0 {
-            r.final_state[crate::sim::system::V] / t_end
+            r.final_state[V] / t_end
+        } else {
+            0.0
+        },
+        mean_acceleration_mps2: if t_end > 0.0 {
+            (r.final_state[V] - r.initial_state[V]) / t_end
         } else {
             0.0
         },
