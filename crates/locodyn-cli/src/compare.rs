@@ -111,7 +111,7 @@ pub fn run(a: &CompareArgs) -> Result<(), String> {
                     markers: true,
                 },
             ],
-            false,
+            crate::plot::Scale::Linear,
             crate::plot::LegendPosition::UpperRight,
         )?;
         rows.push((s.clone(), m.clone(), d, file));

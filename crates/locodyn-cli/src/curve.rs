@@ -164,7 +164,7 @@ fn plot(path: &Path, sc: &Scenario, c: &TractionCurve) -> Result<(), String> {
         "speed [km/h]",
         "force [kN]",
         &series,
-        false,
+        crate::plot::Scale::Linear,
         crate::plot::LegendPosition::UpperRight,
     )
 }

@@ -17,6 +17,17 @@ pub struct Series<'a> {
 /// Where the legend goes.
 pub use plotters::chart::SeriesLabelPosition as LegendPosition;
 
+/// The axes' scales: both linear, or one of them logarithmic (its non-positive points left
+/// out).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Scale {
+    Linear,
+    LogX,
+    /// A logarithmic amplitude axis down to 1e-5 of the largest value (spectra, whose peaks
+    /// a linear axis hides under a large low-frequency content).
+    LogY,
+}
+
 const COLORS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
@@ -51,13 +62,14 @@ pub fn line_chart(
     series: &[Series],
     log_x: bool,
 ) -> Result<(), String> {
+    let scale = if log_x { Scale::LogX } else { Scale::Linear };
     chart(
         path,
         title,
         x_label,
         y_label,
         series,
-        log_x,
+        scale,
         LegendPosition::LowerRight,
     )
 }
@@ -69,7 +81,7 @@ pub fn chart(
     x_label: &str,
     y_label: &str,
     series: &[Series],
-    log_x: bool,
+    scale: Scale,
     legend: LegendPosition,
 ) -> Result<(), String> {
     register();
@@ -90,11 +102,11 @@ pub fn chart(
     match ext.as_deref() {
         Some("png") => {
             let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-            draw(root, title, x_label, y_label, series, log_x, legend)
+            draw(root, title, x_label, y_label, series, scale, legend)
         }
         Some("svg") => {
             let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
-            draw(root, title, x_label, y_label, series, log_x, legend)
+            draw(root, title, x_label, y_label, series, scale, legend)
         }
         _ => Err(format!(
             "{}: the plot file must end in .png or .svg",
@@ -110,6 +122,7 @@ pub fn svg_string(
     y_label: &str,
     series: &[Series],
     size: (u32, u32),
+    scale: Scale,
 ) -> Result<String, String> {
     register();
     let mut buf = String::new();
@@ -121,7 +134,7 @@ pub fn svg_string(
             x_label,
             y_label,
             series,
-            false,
+            scale,
             LegendPosition::UpperRight,
         )?;
     }
@@ -134,7 +147,7 @@ fn draw<DB: DrawingBackend>(
     x_label: &str,
     y_label: &str,
     series: &[Series],
-    log_x: bool,
+    scale: Scale,
     legend: LegendPosition,
 ) -> Result<(), String>
 where
@@ -142,26 +155,12 @@ where
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("drawing failed: {e}");
     root.fill(&WHITE).map_err(err)?;
-    let all = series.iter().flat_map(|s| s.points.iter());
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for &(x, y) in all {
-        if x.is_finite() && y.is_finite() && (!log_x || x > 0.0) {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-    }
-    if x0 >= x1 || !x0.is_finite() || !x1.is_finite() {
-        return Err("nothing to plot: no finite points".into());
-    }
-    let pad = 0.05 * (y1 - y0).max(1e-12);
-    let (y0, y1) = (y0.min(0.0) - pad, y1 + pad);
+    let (x0, x1, y0, y1) = ranges(series, scale)?;
+    let (log_x, log_y) = (scale == Scale::LogX, scale == Scale::LogY);
+    let drawn = |x: f64, y: f64| x.is_finite() && y.is_finite() && (!log_x || x > 0.0);
+    // On a logarithmic y axis what lies below it (a spectrum's notches, zeros) is drawn at its
+    // floor, so that a line goes down to the axis instead of skipping the point.
+    let placed = |(x, y): (f64, f64)| (x, if log_y { y.max(y0) } else { y });
     let mut builder = ChartBuilder::on(&root);
     builder
         .caption(title, ("sans-serif", 24))
@@ -188,7 +187,8 @@ where
                     .points
                     .iter()
                     .copied()
-                    .filter(|(x, y)| x.is_finite() && y.is_finite() && (!log_x || *x > 0.0))
+                    .filter(|&(x, y)| drawn(x, y))
+                    .map(placed)
                     .collect();
                 if s.markers {
                     chart
@@ -216,13 +216,96 @@ where
                 .map_err(err)?;
         }};
     }
-    if log_x {
-        finish!(builder
+    match scale {
+        Scale::LogX => finish!(builder
             .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
-            .map_err(err)?);
-    } else {
-        finish!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?);
+            .map_err(err)?),
+        Scale::LogY => finish!(builder
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(err)?),
+        Scale::Linear => finish!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?),
     }
     root.present().map_err(err)?;
     Ok(())
+}
+
+/// The axes' ranges (x0, x1, y0, y1) over the points a chart draws: x over the finite points
+/// (positive ones on a logarithmic x axis); y padded by 5 % and down to zero on a linear axis,
+/// on a logarithmic one from the smallest value at or above 1e-5 of the largest (less a third)
+/// to the largest (and half again).
+fn ranges(series: &[Series], scale: Scale) -> Result<(f64, f64, f64, f64), String> {
+    let (log_x, log_y) = (scale == Scale::LogX, scale == Scale::LogY);
+    let drawn = |x: f64, y: f64| x.is_finite() && y.is_finite() && (!log_x || x > 0.0);
+    let all = series.iter().flat_map(|s| s.points.iter());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in all {
+        if drawn(x, y) {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    if x0 >= x1 || !x0.is_finite() || !x1.is_finite() || (log_y && y1 <= 0.0) {
+        return Err("nothing to plot: no finite points".into());
+    }
+    let (y0, y1) = if log_y {
+        // Down to 1e-5 of the largest value, or the smallest positive one above that.
+        let floor = 1e-5 * y1;
+        let smallest = series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|&&(x, y)| drawn(x, y) && y >= floor)
+            .fold(y1, |m, &(_, y)| m.min(y));
+        (smallest / 1.5, y1 * 1.5)
+    } else {
+        let pad = 0.05 * (y1 - y0).max(1e-12);
+        (y0.min(0.0) - pad, y1 + pad)
+    };
+    Ok((x0, x1, y0, y1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn series(points: &[(f64, f64)]) -> Series<'_> {
+        Series {
+            name: "s".into(),
+            points,
+            markers: false,
+        }
+    }
+
+    /// A spectrum's range on a logarithmic axis: zeros and values below 1e-5 of the peak leave
+    /// the floor at the smallest value above that; on a linear axis the range takes in zero
+    /// and is padded by 5 %; a logarithmic x axis leaves out x ≤ 0.
+    #[test]
+    fn the_ranges_follow_the_scale() {
+        let pts = [(0.0, 0.0), (1.0, 2e3), (2.0, 1e-9), (3.0, 0.5), (4.0, -1.0)];
+        let s = [series(&pts)];
+        let (x0, x1, y0, y1) = ranges(&s, Scale::LogY).unwrap();
+        assert_eq!((x0, x1), (0.0, 4.0));
+        assert!(
+            (y0 - 0.5 / 1.5).abs() < 1e-12 && (y1 - 3e3).abs() < 1e-9,
+            "{y0} {y1}"
+        );
+        let (_, _, y0, y1) = ranges(&s, Scale::Linear).unwrap();
+        let pad = 0.05 * 2001.0;
+        assert!((y0 - (-1.0 - pad)).abs() < 1e-9 && (y1 - (2e3 + pad)).abs() < 1e-9);
+        let (x0, _, _, _) = ranges(&s, Scale::LogX).unwrap();
+        assert_eq!(x0, 1.0);
+        let zeros = [(0.0, 0.0), (1.0, 0.0)];
+        assert!(ranges(&[series(&zeros)], Scale::LogY).is_err());
+        // The whole chart draws on each scale.
+        for scale in [Scale::Linear, Scale::LogX, Scale::LogY] {
+            let svg = svg_string("t", "x", "y", &s, (300, 200), scale).unwrap();
+            assert!(svg.starts_with("<svg"), "{scale:?}");
+        }
+    }
 }

@@ -8,7 +8,7 @@ use locodyn::scenario::Scenario;
 use locodyn::sim::RunResult;
 use serde_json::Value;
 
-use crate::plot::{svg_string, Series};
+use crate::plot::{svg_string, Scale, Series};
 
 /// At most this many points per plotted line (every k-th sample).
 const PLOT_POINTS: usize = 2500;
@@ -82,7 +82,15 @@ fn chart(
             markers: false,
         })
         .collect();
-    svg_string(title, "time [s]", y_label, &series, (900, 420)).ok()
+    svg_string(
+        title,
+        "time [s]",
+        y_label,
+        &series,
+        (900, 420),
+        Scale::Linear,
+    )
+    .ok()
 }
 
 /// The columns whose names match `axle{k}_{suffix}` etc. in order, with short labels.
@@ -202,7 +210,12 @@ figure {{ margin: 1em 0; }} svg {{ max-width: 100%; height: auto; }}
         chart(r, "Distance", "position [m]", &one("x_m", "front position")),
         chart(
             r,
-            "Tractive force and adhesion limit",
+            // The limit is a signal only where the traction units have adhesion laws.
+            if r.series.column("adhesion_limit_n").is_some() {
+                "Tractive force and adhesion limit"
+            } else {
+                "Tractive force"
+            },
             "force [N]",
             &[
                 ("tractive_force_total_n".into(), "tractive force".into()),
@@ -254,6 +267,7 @@ figure {{ margin: 1em 0; }} svg {{ max-width: 100%; height: auto; }}
                         "amplitude [N]",
                         &series,
                         (900, 420),
+                        Scale::LogY,
                     )
                     .ok(),
                 );

@@ -77,7 +77,7 @@ pub fn run(a: &SpectrumArgs) -> Result<(), String> {
             "frequency [Hz]",
             &format!("amplitude of {name}"),
             &series,
-            false,
+            crate::plot::Scale::LogY,
             crate::plot::LegendPosition::UpperRight,
         )?;
     }

@@ -365,7 +365,7 @@ fn plot(
         &format!("{} [SI]", paths[0]),
         metric,
         &series,
-        false,
+        crate::plot::Scale::Linear,
         crate::plot::LegendPosition::UpperRight,
     )?;
     println!("plot: {}", file.display());
