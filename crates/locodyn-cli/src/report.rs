@@ -116,7 +116,7 @@ h1 {{ font-size: 1.6em; margin-bottom: 0.2em; }} h2 {{ font-size: 1.2em; border-
 .sub {{ color: #51606f; margin-top: 0; }}
 table {{ border-collapse: collapse; width: 100%; margin: 0.5em 0; font-size: 0.92em; }}
 td, th {{ border-bottom: 1px solid #d8dee4; padding: 0.3em 0.6em; text-align: left; vertical-align: top; }}
-td.n {{ text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }}
+td.n {{ text-align: right; font-variant-numeric: tabular-nums; }}
 .passed {{ color: #2c7a2c; font-weight: bold; }} .warning {{ color: #b8510d; font-weight: bold; }} .skipped {{ color: #7a8591; }}
 .cards {{ display: flex; flex-wrap: wrap; gap: 0.8em; }}
 .card {{ border: 1px solid #d8dee4; border-radius: 6px; padding: 0.6em 1em; min-width: 9em; }}
