@@ -357,18 +357,19 @@ fn modes_json(m: &locodyn::analysis::modes::Modes) -> serde_json::Value {
 #[derive(clap::Args, Clone, Debug, Default)]
 struct OperatingPoint {
     /// Speed of the operating point (sets train.initial_speed), e.g. "60 km/h".
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     speed: Option<String>,
     /// Sum of the wheels' creep forces, e.g. "300 kN": the motor commands are scaled to give
-    /// it and an external load holds the speed (as on a roller rig).
-    #[arg(long, conflicts_with_all = ["slip", "acceleration"])]
+    /// it and an external load holds the speed (as on a roller rig); negative in braking.
+    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["slip", "acceleration"])]
     traction: Option<String>,
     /// Mean slip velocity of the wheels, e.g. "0.5 m/s" (beyond the adhesion peak the creep
-    /// slope, and the damping it gives, is negative).
-    #[arg(long, conflicts_with = "acceleration")]
+    /// slope, and the damping it gives, is negative); negative in braking.
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "acceleration")]
     slip: Option<String>,
-    /// The traction that accelerates the whole train at this rate, e.g. "0.8 m/s^2".
-    #[arg(long)]
+    /// The traction that accelerates the whole train at this rate, e.g. "0.8 m/s^2";
+    /// negative for a deceleration.
+    #[arg(long, allow_hyphen_values = true)]
     acceleration: Option<String>,
 }
 
@@ -715,12 +716,13 @@ fn print_summary(sc: &Scenario, r: &RunResult, out: &Path) {
         distance
     );
     println!(
-        "  energy: traction {:.3} MJ, resistance {:.3} MJ, curves {:.3} MJ, gravity {:.3} MJ; balance error {:.2e}",
+        "  energy: traction {:.3} MJ, resistance {:.3} MJ, curves {:.3} MJ, gravity {:.3} MJ; balance error {:.2e} ({:.1e} J)",
         r.ledger.traction_work_j / 1e6,
         r.ledger.resistance_dissipation_j / 1e6,
         r.ledger.curve_resistance_dissipation_j / 1e6,
         r.ledger.gravity_work_j / 1e6,
-        r.ledger.balance_rel_error
+        r.ledger.balance_rel_error,
+        r.ledger.residual_j
     );
     if !sc.drives.is_empty() {
         let l = &r.ledger;

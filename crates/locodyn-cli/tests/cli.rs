@@ -573,6 +573,13 @@ fn modes_at_chosen_slip_and_speed() {
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("--traction") && e.contains("N"), "{e}");
+    // A braking operating point, its value after a space: clap once took "-30 kN" for a flag.
+    let o = locodyn()
+        .args(["modes", "--json", "--traction", "-30 kN"])
+        .arg(benchmark("sd1.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 #[test]
