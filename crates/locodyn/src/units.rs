@@ -151,7 +151,7 @@ expect_consts! {
     POWER = Dim::POWER, "W", "power";
     FORCE_PER_SPEED = Dim::FORCE_PER_SPEED, "N*s/m", "force per speed";
     FORCE_PER_SPEED2 = Dim::FORCE_PER_SPEED2, "N*s^2/m^2", "force per speed squared";
-    FREQUENCY = Dim::FREQUENCY, "1/s", "frequency";
+    FREQUENCY = Dim::FREQUENCY, "Hz", "frequency";
     STIFFNESS = Dim::STIFFNESS, "N/m", "stiffness";
     TORSIONAL_STIFFNESS = Dim::TORSIONAL_STIFFNESS, "N*m/rad", "torsional stiffness";
     TORQUE = Dim::TORQUE, "N*m", "torque";
