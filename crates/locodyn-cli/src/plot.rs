@@ -156,8 +156,8 @@ where
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("drawing failed: {e}");
     root.fill(&WHITE).map_err(err)?;
     let (x0, x1, y0, y1) = ranges(series, scale)?;
-    let (log_x, log_y) = (scale == Scale::LogX, scale == Scale::LogY);
-    let drawn = |x: f64, y: f64| x.is_finite() && y.is_finite() && (!log_x || x > 0.0);
+    let log_y = scale == Scale::LogY;
+    let drawn = |x: f64, y: f64| drawn(x, y, scale);
     // On a logarithmic y axis what lies below it (a spectrum's notches, zeros) is drawn at its
     // floor, so that a line goes down to the axis instead of skipping the point.
     let placed = |(x, y): (f64, f64)| (x, if log_y { y.max(y0) } else { y });
@@ -229,13 +229,18 @@ where
     Ok(())
 }
 
+/// Whether a chart draws the point: finite, and x > 0 on a logarithmic x axis.
+fn drawn(x: f64, y: f64, scale: Scale) -> bool {
+    x.is_finite() && y.is_finite() && (scale != Scale::LogX || x > 0.0)
+}
+
 /// The axes' ranges (x0, x1, y0, y1) over the points a chart draws: x over the finite points
 /// (positive ones on a logarithmic x axis); y padded by 5 % and down to zero on a linear axis,
 /// on a logarithmic one from the smallest value at or above 1e-5 of the largest (less a third)
 /// to the largest (and half again).
 fn ranges(series: &[Series], scale: Scale) -> Result<(f64, f64, f64, f64), String> {
-    let (log_x, log_y) = (scale == Scale::LogX, scale == Scale::LogY);
-    let drawn = |x: f64, y: f64| x.is_finite() && y.is_finite() && (!log_x || x > 0.0);
+    let log_y = scale == Scale::LogY;
+    let drawn = |x: f64, y: f64| drawn(x, y, scale);
     let all = series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
