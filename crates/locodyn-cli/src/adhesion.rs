@@ -17,28 +17,28 @@ pub struct AdhesionArgs {
     /// Polach parameter set: dry or wet (single parameters below override it).
     #[arg(long, default_value = "dry")]
     preset: String,
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     mu0: Option<String>,
     /// Polach's A = mu_inf/mu0.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     a_ratio: Option<String>,
     /// Polach's B, e.g. "0.6 s/m".
-    #[arg(long = "b-decay")]
+    #[arg(long = "b-decay", allow_hyphen_values = true)]
     b_decay: Option<String>,
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     k_a: Option<String>,
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     k_s: Option<String>,
     #[command(flatten)]
     patch: PatchArgs,
     /// Speeds, comma-separated, e.g. "36 km/h, 100 km/h".
-    #[arg(long, default_value = "60 km/h")]
+    #[arg(long, allow_hyphen_values = true, default_value = "60 km/h")]
     speed: String,
     /// Creeps, comma-separated (default: a logarithmic sweep 1e-4 ... 0.3).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     creep: Option<String>,
     /// Slip velocities, comma-separated, e.g. "0.1 m/s, 1 m/s".
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     slip_velocity: Option<String>,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -51,16 +51,16 @@ pub struct AdhesionArgs {
     #[arg(long, default_value = "dry")]
     curve: String,
     /// With --model curve: scale factor on mu.
-    #[arg(long, default_value = "1")]
+    #[arg(long, allow_hyphen_values = true, default_value = "1")]
     scale: String,
     /// With --model curve: stretch of the slip-velocity argument.
-    #[arg(long, default_value = "1")]
+    #[arg(long, allow_hyphen_values = true, default_value = "1")]
     stretch: String,
     /// Draw the curve(s) into FILE.png or FILE.svg.
     #[arg(long)]
     plot: Option<std::path::PathBuf>,
     /// Polach's coefficient of a hyperbolic law mu0/(1 + k V), per km/h.
-    #[arg(long, default_value = "0.0")]
+    #[arg(long, allow_hyphen_values = true, default_value = "0.0")]
     k_per_kmh: f64,
 }
 
@@ -68,48 +68,51 @@ pub struct AdhesionArgs {
 #[derive(Args)]
 pub struct PatchArgs {
     /// Wheel load, e.g. "105 kN".
-    #[arg(long, default_value = "105 kN")]
+    #[arg(long, allow_hyphen_values = true, default_value = "105 kN")]
     pub wheel_load: String,
     /// Semi-axis in the rolling direction, e.g. "6 mm" (or give the Hertz geometry).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     a: Option<String>,
     /// Lateral semi-axis.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     b: Option<String>,
     /// Hertz geometry: wheel rolling radius.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     rolling_radius: Option<String>,
     /// Hertz geometry: wheel transverse profile radius (omit for a conical tread).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     transverse_radius: Option<String>,
     /// Hertz geometry: rail head radius.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     rail_radius: Option<String>,
-    #[arg(long, default_value = "80 GPa")]
+    #[arg(long, allow_hyphen_values = true, default_value = "80 GPa")]
     shear_modulus: String,
-    #[arg(long, default_value = "0.28")]
+    #[arg(long, allow_hyphen_values = true, default_value = "0.28")]
     poisson: String,
 }
 
 impl PatchArgs {
     /// The wheel load [N] and the patch stiffness at it (c11 from a/b and ν).
     pub fn resolve(&self) -> Result<(f64, PatchStiffness), String> {
-        let q = quantity("wheel-load", &self.wheel_load, Expect::FORCE)?;
-        let g = quantity("shear-modulus", &self.shear_modulus, PRESSURE)?;
-        let nu = quantity("poisson", &self.poisson, Expect::RATIO)?;
+        let q = positive("wheel-load", &self.wheel_load, Expect::FORCE, false)?;
+        let g = positive("shear-modulus", &self.shear_modulus, PRESSURE, false)?;
+        let nu = positive("poisson", &self.poisson, Expect::RATIO, true)?;
+        if nu >= 0.5 {
+            return Err(format!("--poisson {:?} must be below 0.5", self.poisson));
+        }
         let (semi_a, semi_b) = match (&self.a, &self.b, &self.rolling_radius, &self.rail_radius) {
             (Some(sa), Some(sb), None, None) => (
-                quantity("a", sa, Expect::LENGTH)?,
-                quantity("b", sb, Expect::LENGTH)?,
+                positive("a", sa, Expect::LENGTH, false)?,
+                positive("b", sb, Expect::LENGTH, false)?,
             ),
             (None, None, Some(rw), Some(rr)) => {
                 let geometry = ContactGeometry {
-                    wheel_rolling_radius_m: quantity("rolling-radius", rw, Expect::LENGTH)?,
+                    wheel_rolling_radius_m: positive("rolling-radius", rw, Expect::LENGTH, false)?,
                     wheel_transverse_radius_m: match &self.transverse_radius {
-                        Some(t) => quantity("transverse-radius", t, Expect::LENGTH)?,
+                        Some(t) => positive("transverse-radius", t, Expect::LENGTH, false)?,
                         None => f64::INFINITY,
                     },
-                    rail_head_radius_m: quantity("rail-radius", rr, Expect::LENGTH)?,
+                    rail_head_radius_m: positive("rail-radius", rr, Expect::LENGTH, false)?,
                 };
                 let mat = Material {
                     youngs_modulus_pa: 2.0 * g * (1.0 + nu),
@@ -174,6 +177,16 @@ pub fn quantity(name: &str, text: &str, e: Expect) -> Result<f64, String> {
         .map_err(|err| format!("--{name} {text:?}: {err}"))
 }
 
+/// A flag's quantity that must be positive (with `allow_zero`, not negative), as the same
+/// value in a scenario must be.
+pub fn positive(name: &str, text: &str, e: Expect, allow_zero: bool) -> Result<f64, String> {
+    let v = quantity(name, text, e)?;
+    match e.sign_violation(v, allow_zero) {
+        None => Ok(v),
+        Some(why) => Err(format!("--{name} {text:?} {why}")),
+    }
+}
+
 pub fn list(name: &str, text: &str, e: Expect) -> Result<Vec<f64>, String> {
     text.split(',')
         .filter(|s| !s.trim().is_empty())
@@ -188,11 +201,14 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
         "curtius-kniffler" => Some(AdhesionLaw::CurtiusKniffler),
         "kother" => Some(AdhesionLaw::Kother),
         "nouvion" => Some(AdhesionLaw::Nouvion {
-            mu0: a.mu0.as_deref().map_or(Ok(0.33), |t| quantity("mu0", t, Expect::RATIO))?,
+            mu0: a.mu0.as_deref().map_or(Ok(0.33), |t| positive("mu0", t, Expect::RATIO, false))?,
         }),
         "hyperbolic" => Some(AdhesionLaw::Hyperbolic {
-            mu0: a.mu0.as_deref().map_or(Ok(0.33), |t| quantity("mu0", t, Expect::RATIO))?,
-            k_per_kmh: a.k_per_kmh,
+            mu0: a.mu0.as_deref().map_or(Ok(0.33), |t| positive("mu0", t, Expect::RATIO, false))?,
+            k_per_kmh: match Expect::RATIO.sign_violation(a.k_per_kmh, true) {
+                None => a.k_per_kmh,
+                Some(why) => return Err(format!("--k-per-kmh {why}")),
+            },
         }),
         "tbt-ss" => Some(AdhesionLaw::TbtSs),
         "tbt-df4" => Some(AdhesionLaw::TbtDf4),
@@ -203,7 +219,7 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
         }
     };
     if let Some(law) = empirical {
-        let q = quantity("wheel-load", &a.patch.wheel_load, Expect::FORCE)?;
+        let q = positive("wheel-load", &a.patch.wheel_load, Expect::FORCE, false)?;
         let rows: Vec<_> = speeds
             .iter()
             .map(|&v| (v, law.mu(v), law.mu(v) * q))
@@ -247,7 +263,7 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
             },
         )?;
         (
-            quantity("wheel-load", &a.patch.wheel_load, Expect::FORCE)?,
+            positive("wheel-load", &a.patch.wheel_load, Expect::FORCE, false)?,
             law,
         )
     } else if a.model == "curve" {
@@ -256,10 +272,10 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
             "wet" => FrictionCurve::seed000_wet(),
             other => return Err(format!("--curve {other}: unknown; dry or wet")),
         };
-        c.scale = quantity("scale", &a.scale, Expect::RATIO)?;
-        c.stretch = quantity("stretch", &a.stretch, Expect::RATIO)?;
+        c.scale = positive("scale", &a.scale, Expect::RATIO, false)?;
+        c.stretch = positive("stretch", &a.stretch, Expect::RATIO, false)?;
         (
-            quantity("wheel-load", &a.patch.wheel_load, Expect::FORCE)?,
+            positive("wheel-load", &a.patch.wheel_load, Expect::FORCE, false)?,
             ContactLaw::Curve(c),
         )
     } else {
@@ -269,19 +285,19 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
             other => return Err(format!("--preset {other}: unknown; dry or wet")),
         };
         if let Some(t) = &a.mu0 {
-            params.mu0 = quantity("mu0", t, Expect::RATIO)?;
+            params.mu0 = positive("mu0", t, Expect::RATIO, false)?;
         }
         if let Some(t) = &a.a_ratio {
-            params.a_ratio = quantity("a-ratio", t, Expect::RATIO)?;
+            params.a_ratio = positive("a-ratio", t, Expect::RATIO, false)?;
         }
         if let Some(t) = &a.b_decay {
-            params.b_spm = quantity("b-decay", t, DECAY)?;
+            params.b_spm = positive("b-decay", t, DECAY, true)?;
         }
         if let Some(t) = &a.k_a {
-            params.k_a = quantity("k-a", t, Expect::RATIO)?;
+            params.k_a = positive("k-a", t, Expect::RATIO, false)?;
         }
         if let Some(t) = &a.k_s {
-            params.k_s = quantity("k-s", t, Expect::RATIO)?;
+            params.k_s = positive("k-s", t, Expect::RATIO, false)?;
         }
         let (q, patch) = a.patch.resolve()?;
         let model = Polach {

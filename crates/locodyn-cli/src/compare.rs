@@ -26,7 +26,7 @@ pub struct CompareArgs {
     #[arg(long, default_value = "x_m")]
     distance_column: String,
     /// Report the time at which the run and the measurement reach this distance, e.g. "50 m".
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     distance: Option<String>,
     /// Write a plot per pair here (default: RUN_DIR).
     #[arg(long)]
@@ -119,7 +119,8 @@ pub fn run(a: &CompareArgs) -> Result<(), String> {
     let at_distance = match &a.distance {
         None => None,
         Some(text) => {
-            let dist = crate::adhesion::quantity("distance", text, locodyn::units::Expect::LENGTH)?;
+            let dist =
+                crate::adhesion::positive("distance", text, locodyn::units::Expect::LENGTH, false)?;
             let meas_tx = crate::table::read_columns(
                 &a.measured,
                 &[a.time_column.as_str(), a.distance_column.as_str()],

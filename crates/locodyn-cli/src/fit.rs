@@ -8,7 +8,7 @@ use locodyn::contact::PolachParameters;
 use locodyn::units::Expect;
 use serde_json::json;
 
-use crate::adhesion::{quantity, PatchArgs};
+use crate::adhesion::{positive, PatchArgs};
 
 #[derive(Args)]
 pub struct FitArgs {
@@ -18,7 +18,7 @@ pub struct FitArgs {
     #[command(flatten)]
     patch: PatchArgs,
     /// Speed of every point without a `speed_mps` column.
-    #[arg(long, default_value = "36 km/h")]
+    #[arg(long, default_value = "36 km/h", allow_hyphen_values = true)]
     speed: String,
     /// Start from Polach's dry or wet set (other starts are tried too).
     #[arg(long, default_value = "dry")]
@@ -77,8 +77,22 @@ fn read_points(
                     )
                 })
         };
+        // Speeds and loads of the rows must be positive: a creep divides by the one and F/Q
+        // by the other.
+        let positive = |i: usize| -> Result<f64, String> {
+            let v = num(i)?;
+            if v > 0.0 {
+                Ok(v)
+            } else {
+                Err(format!(
+                    "{name}:{line}:{}: {} must be > 0, found {v}",
+                    i + 1,
+                    header.get(i).unwrap_or("?")
+                ))
+            }
+        };
         let v = match speed {
-            Some(i) => num(i)?,
+            Some(i) => positive(i)?,
             None => default_speed,
         };
         let s = match (creep, slip) {
@@ -90,7 +104,7 @@ fn read_points(
             creep: s,
             speed_mps: v,
             wheel_load_n: match load {
-                Some(i) => num(i)?,
+                Some(i) => positive(i)?,
                 None => default_load,
             },
             force_over_load: num(force)?,
@@ -101,7 +115,7 @@ fn read_points(
 
 pub fn run(a: &FitArgs) -> Result<(), String> {
     let (q, patch) = a.patch.resolve()?;
-    let v = quantity("speed", &a.speed, Expect::SPEED)?;
+    let v = positive("speed", &a.speed, Expect::SPEED, false)?;
     let initial = match a.preset.as_str() {
         "dry" => PolachParameters::DRY,
         "wet" => PolachParameters::WET,
@@ -142,7 +156,15 @@ pub fn run(a: &FitArgs) -> Result<(), String> {
             }
         );
         for (k, name) in PARAMETER_NAMES.iter().enumerate() {
-            println!("  {name:<8} = {:>10.5} ± {:.5}", values[k], r.std_errors[k]);
+            let e = r.std_errors[k];
+            if e.is_finite() {
+                println!("  {name:<8} = {:>10.5} ± {e:.5}", values[k]);
+            } else {
+                println!(
+                    "  {name:<8} = {:>10.5} (not determined by the data)",
+                    values[k]
+                );
+            }
         }
     }
     if let Some(file) = &a.plot {

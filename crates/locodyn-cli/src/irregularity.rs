@@ -6,7 +6,7 @@ use clap::Args;
 use locodyn::irregularity::{generate, Kind, FRA_CLASSES};
 use locodyn::units::Expect;
 
-use crate::adhesion::quantity;
+use crate::adhesion::positive;
 
 #[derive(Args)]
 pub struct IrregularityArgs {
@@ -14,16 +14,16 @@ pub struct IrregularityArgs {
     #[arg(long)]
     class: usize,
     /// Length of the record, e.g. "5 km".
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     length: String,
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Spacing of the samples.
-    #[arg(long, default_value = "0.25 m")]
+    #[arg(long, default_value = "0.25 m", allow_hyphen_values = true)]
     spacing: String,
-    #[arg(long, default_value = "1.524 m")]
+    #[arg(long, default_value = "1.524 m", allow_hyphen_values = true)]
     min_wavelength: String,
-    #[arg(long, default_value = "304.8 m")]
+    #[arg(long, default_value = "304.8 m", allow_hyphen_values = true)]
     max_wavelength: String,
     /// The CSV to write (columns x_m, vertical_m, alignment_m, cross_level_m).
     #[arg(long)]
@@ -35,10 +35,10 @@ pub fn run(a: &IrregularityArgs) -> Result<(), String> {
         return Err(format!("--class {}: FRA classes are 1 to 6", a.class));
     }
     let class = FRA_CLASSES[a.class - 1];
-    let length = quantity("length", &a.length, Expect::LENGTH)?;
-    let spacing = quantity("spacing", &a.spacing, Expect::LENGTH)?;
-    let lmin = quantity("min-wavelength", &a.min_wavelength, Expect::LENGTH)?;
-    let lmax = quantity("max-wavelength", &a.max_wavelength, Expect::LENGTH)?;
+    let length = positive("length", &a.length, Expect::LENGTH, false)?;
+    let spacing = positive("spacing", &a.spacing, Expect::LENGTH, false)?;
+    let lmin = positive("min-wavelength", &a.min_wavelength, Expect::LENGTH, false)?;
+    let lmax = positive("max-wavelength", &a.max_wavelength, Expect::LENGTH, false)?;
     let r = generate(class, length, spacing, lmin, lmax, a.seed).map_err(|e| e.to_string())?;
     let mut w = csv::Writer::from_path(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
     let io = |e: csv::Error| e.to_string();

@@ -14,10 +14,10 @@ pub struct SpectrumArgs {
     #[arg(long)]
     signal: String,
     /// Start of the window (default: the first sample), e.g. "4.5 s".
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     from: Option<String>,
     /// End of the window (default: the last sample).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     to: Option<String>,
     /// Zero padding: the FFT length is at least this many times the window (default 8).
     #[arg(long, default_value_t = 8)]
@@ -57,6 +57,11 @@ pub fn run(a: &SpectrumArgs) -> Result<(), String> {
     };
     let t0 = time(&a.from, t.first().copied().unwrap_or(0.0), "from")?;
     let t1 = time(&a.to, t.last().copied().unwrap_or(0.0), "to")?;
+    if t1 <= t0 {
+        return Err(format!(
+            "the window is empty: --to ({t1} s) must be after --from ({t0} s)"
+        ));
+    }
     let s = amplitude_spectrum(&t, &x, t0, t1, a.padding).map_err(|e| e.to_string())?;
     let peaks = s.peaks(a.peaks, 0.01);
     if let Some(file) = &a.plot {

@@ -25,11 +25,20 @@ pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, String
     let mut out = vec![Vec::new(); names.len()];
     for (row, rec) in rdr.records().enumerate() {
         let rec = rec.map_err(|e| format!("{file}:{}: {e}", row + 2))?;
-        for (col, &i) in out.iter_mut().zip(&index) {
-            let v = rec
-                .get(i)
-                .and_then(|c| c.trim().parse::<f64>().ok())
-                .ok_or_else(|| format!("{file}:{}:{}: not a number", row + 2, i + 1))?;
+        for ((col, &i), name) in out.iter_mut().zip(&index).zip(names) {
+            // A gap written as NaN would turn every deviation and spectrum into NaN.
+            let cell = rec.get(i).unwrap_or("").trim();
+            let v = cell
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    format!(
+                        "{file}:{}:{}: `{cell}` is not a finite number ({name})",
+                        row + 2,
+                        i + 1,
+                    )
+                })?;
             col.push(v);
         }
     }

@@ -663,6 +663,155 @@ fn irregularity_writes_the_columns_with_the_class_variance() {
     assert_eq!(o.status.code(), Some(1));
 }
 
+/// The flags of the evaluation commands: a value out of its range is an error naming the
+/// flag, the bound and the value in SI units; a negative value reaches our checks (clap would
+/// take "-3 mm" for a flag); a wrong argument exits with 1 (invalid input), not clap's 2, which
+/// is a numerically failed run's.
+#[test]
+fn command_flags_out_of_range_are_errors_with_the_bound() {
+    let run = |args: &[&str]| {
+        let o = locodyn().args(args).output().unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let patch = ["adhesion", "--a", "6 mm", "--b", "6 mm"];
+    for (extra, message) in [
+        (
+            &["--a", "0 mm", "--b", "6 mm"][..],
+            "--a \"0 mm\" must be > 0, found 0 m",
+        ),
+        (
+            &["--a", "-3 mm", "--b", "6 mm"],
+            "--a \"-3 mm\" must be > 0, found -0.003 m",
+        ),
+        (
+            &["--a", "6 mm", "--b", "6 mm", "--mu0", "-0.3"],
+            "--mu0 \"-0.3\" must be > 0",
+        ),
+        (
+            &["--a", "6 mm", "--b", "6 mm", "--wheel-load", "0 kN"],
+            "must be > 0, found 0 N",
+        ),
+        (
+            &["--a", "6 mm", "--b", "6 mm", "--poisson", "0.5"],
+            "must be below 0.5",
+        ),
+        (
+            &["--model", "curve", "--scale", "0"],
+            "--scale \"0\" must be > 0",
+        ),
+        (
+            &["--model", "hyperbolic", "--k-per-kmh", "-1"],
+            "--k-per-kmh must be ≥ 0",
+        ),
+    ] {
+        let (code, _, err) = run(&[&["adhesion"][..], extra].concat());
+        assert_eq!(code, Some(1), "{extra:?}: {err}");
+        assert!(err.contains(message), "{extra:?}: {err}");
+    }
+    // Braking creep and a train running backwards are values, not flags: F is odd in the creep.
+    let (code, out, err) = run(&[
+        &patch[..],
+        &["--creep", "-0.01,0.01", "--speed", "-10 km/h", "--json"],
+    ]
+    .concat());
+    assert_eq!(code, Some(0), "{err}");
+    let pts: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let f: Vec<f64> = pts
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["force_n"].as_f64().unwrap())
+        .collect();
+    assert!(f[0] < 0.0 && (f[0] + f[1]).abs() < 1e-9 * f[1], "{f:?}");
+    let (code, _, err) = run(&[
+        "irregularity",
+        "--class",
+        "5",
+        "--length",
+        "-100 m",
+        "--out",
+        "x.csv",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("--length \"-100 m\" must be > 0"), "{err}");
+    let dir = temp_dir("flags");
+    std::fs::write(dir.join("timeseries.csv"), "t_s,x_m,x\n0,0,1\n1,1,2\n").unwrap();
+    let (code, _, err) = run(&[
+        "spectrum",
+        dir.to_str().unwrap(),
+        "--signal",
+        "x",
+        "--from",
+        "10 s",
+        "--to",
+        "5 s",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("--to (5 s) must be after --from (10 s)"),
+        "{err}"
+    );
+    // Six copies of one point determine none of the five parameters.
+    let same = dir.join("same.csv");
+    std::fs::write(
+        &same,
+        format!("creep,force_over_load\n{}", "0.01,0.3\n".repeat(6)),
+    )
+    .unwrap();
+    let (code, out, err) = run(&[
+        "fit-adhesion",
+        same.to_str().unwrap(),
+        "--a",
+        "6 mm",
+        "--b",
+        "6 mm",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(
+        out.matches("(not determined by the data)").count(),
+        5,
+        "{out}"
+    );
+    let zero = dir.join("zero.csv");
+    std::fs::write(&zero, "creep,force_over_load,speed_mps\n0.01,0.3,0\n").unwrap();
+    let (code, _, err) = run(&[
+        "fit-adhesion",
+        zero.to_str().unwrap(),
+        "--a",
+        "6 mm",
+        "--b",
+        "6 mm",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("zero.csv:2:3: speed_mps must be > 0, found 0"),
+        "{err}"
+    );
+    // A gap in measured data written as NaN is located, not carried into the deviations.
+    let gap = dir.join("gap.csv");
+    std::fs::write(&gap, "t_s,v\n0,1\n1,nan\n").unwrap();
+    let (code, _, err) = run(&[
+        "compare",
+        dir.to_str().unwrap(),
+        gap.to_str().unwrap(),
+        "--map",
+        "x=v",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("gap.csv:3:2: `nan` is not a finite number (v)"),
+        "{err}"
+    );
+    let (code, _, err) = run(&["schema", "--bogus"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("unexpected argument"), "{err}");
+    assert_eq!(run(&["--version"]).0, Some(0));
+}
+
 /// Every shipped scenario and benchmark file passes `locodyn check`.
 #[test]
 fn every_shipped_scenario_checks() {

@@ -189,6 +189,22 @@ impl Expect {
             })
         }
     }
+
+    /// Why a value of this field is outside the positive numbers (with `allow_zero`, the
+    /// non-negative ones): "must be > 0, found -3 m", in SI units, without a unit for a
+    /// dimensionless value; None for a value inside.
+    pub fn sign_violation(&self, value: f64, allow_zero: bool) -> Option<String> {
+        if value > 0.0 || (allow_zero && value == 0.0) {
+            return None;
+        }
+        let bound = if allow_zero { "≥ 0" } else { "> 0" };
+        let unit = if self.dim == Dim::NONE {
+            String::new()
+        } else {
+            format!(" {}", self.si_unit)
+        };
+        Some(format!("must be {bound}, found {value}{unit}"))
+    }
 }
 
 /// A value in SI units with its dimension.
@@ -620,6 +636,21 @@ mod tests {
 
     fn si(text: &str, e: Expect) -> f64 {
         e.check(parse_quantity(text).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_sign_violation_names_the_bound_and_the_si_value() {
+        assert_eq!(Expect::LENGTH.sign_violation(6e-3, false), None);
+        assert_eq!(Expect::LENGTH.sign_violation(0.0, true), None);
+        assert_eq!(
+            Expect::LENGTH.sign_violation(0.0, false).as_deref(),
+            Some("must be > 0, found 0 m")
+        );
+        assert_eq!(
+            Expect::RATIO.sign_violation(-0.3, true).as_deref(),
+            Some("must be ≥ 0, found -0.3")
+        );
+        assert!(Expect::FORCE.sign_violation(f64::NAN, true).is_some());
     }
 
     #[test]

@@ -172,22 +172,12 @@ impl<'a> Lower<'a> {
     /// A quantity that must be > 0 (or ≥ 0 with `allow_zero`).
     fn positive(&mut self, q: &Q, expect: Expect, field: &str, allow_zero: bool) -> Option<f64> {
         let v = self.q(q, expect, field)?;
-        if v > 0.0 || (allow_zero && v == 0.0) {
-            Some(v)
-        } else {
-            let bound = if allow_zero { "≥ 0" } else { "> 0" };
-            // Dimensionless values carry no unit in the message.
-            let unit = if expect.dim == Dim::NONE {
-                String::new()
-            } else {
-                format!(" {}", expect.si_unit)
-            };
-            self.err(
-                q.0.span(),
-                format!("`{field}` must be {bound}, found {v}{unit}"),
-                None,
-            );
-            None
+        match expect.sign_violation(v, allow_zero) {
+            None => Some(v),
+            Some(why) => {
+                self.err(q.0.span(), format!("`{field}` {why}"), None);
+                None
+            }
         }
     }
 
