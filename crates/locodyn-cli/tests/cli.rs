@@ -812,6 +812,38 @@ fn command_flags_out_of_range_are_errors_with_the_bound() {
     assert_eq!(run(&["--version"]).0, Some(0));
 }
 
+/// The shipped ensemble of seed 002's Table 2 is the table's ten conditions, each over the
+/// track seeds 1-8 in that order, and its columns are keys the scenario has (`check` with the
+/// overrides of its last row, as the sweep would run it).
+#[test]
+fn the_table2_ensemble_is_the_table_over_eight_track_seeds() {
+    let read = |name: &str| std::fs::read_to_string(scenario(name)).unwrap();
+    let (table, ensemble) = (
+        read("wu_starting_table2.csv"),
+        read("wu_starting_table2_ensemble.csv"),
+    );
+    let mut rows = ensemble.lines();
+    let header = rows.next().unwrap();
+    assert_eq!(
+        header,
+        format!("{},track.irregularity.seed", table.lines().next().unwrap())
+    );
+    let expected: Vec<String> = table
+        .lines()
+        .skip(1)
+        .flat_map(|c| (1..=8).map(move |seed| format!("{c},{seed}")))
+        .collect();
+    let got: Vec<&str> = rows.collect();
+    assert_eq!(got, expected);
+    let mut check = locodyn();
+    check.arg("check").arg(scenario("wu_starting.toml"));
+    for (key, value) in header.split(',').zip(got.last().unwrap().split(',')) {
+        check.args(["--set", &format!("{key}={value}")]);
+    }
+    let o = check.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// Every shipped scenario and benchmark file passes `locodyn check`.
 #[test]
 fn every_shipped_scenario_checks() {
