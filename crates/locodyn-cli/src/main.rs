@@ -3,6 +3,7 @@
 
 use std::fs;
 use std::io::Write;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -11,6 +12,7 @@ mod adhesion;
 mod compare;
 mod curve;
 mod fit;
+mod interrupt;
 mod irregularity;
 mod plot;
 mod report;
@@ -619,6 +621,8 @@ fn cmd_run(
         eprintln!("error: cannot create {}: {e}", out.display());
         return ExitCode::from(1);
     }
+    // From here on Ctrl-C stops the run and keeps what it has computed.
+    interrupt::install();
     // The resolved scenario goes next to the results before the run, so that it is there even
     // if the run fails.
     if let Err(e) = fs::write(out.join("scenario.toml"), &source.resolved) {
@@ -633,8 +637,11 @@ fn cmd_run(
     let mut bar: Option<ProgressBar> = None;
     let t_end = sc.stop.time_s;
     let mut progress = |t: f64| {
+        if interrupt::requested() {
+            return ControlFlow::Break(());
+        }
         if quiet || started.elapsed() < Duration::from_secs(1) {
-            return;
+            return ControlFlow::Continue(());
         }
         let b = bar.get_or_insert_with(|| {
             let b = ProgressBar::new(1000);
@@ -647,8 +654,9 @@ fn cmd_run(
         });
         b.set_position((t / t_end * 1000.0) as u64);
         b.set_message(format!("t = {t:.1} s of {t_end} s"));
+        ControlFlow::Continue(())
     };
-    let result = sim::run(&sc, &mut progress);
+    let result = sim::run_interruptible(&sc, &mut progress);
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -696,6 +704,15 @@ fn cmd_run(
             );
             ExitCode::from(2)
         }
+        StopReason::Interrupted => {
+            eprintln!(
+                "interrupted at t = {:.3} s: the {} samples recorded up to then are in {}",
+                result.final_time_s,
+                result.series.len(),
+                out.display()
+            );
+            ExitCode::from(interrupt::EXIT_CODE)
+        }
         _ => ExitCode::SUCCESS,
     }
 }
@@ -720,9 +737,12 @@ fn write_outputs(out: &Path, summary: &serde_json::Value, r: &RunResult) -> std:
 fn print_summary(sc: &Scenario, r: &RunResult, out: &Path) {
     let distance = r.final_state[sim::system::X] - r.initial_state[sim::system::X];
     println!("locodyn {} — scenario `{}`", locodyn::VERSION, sc.name);
+    let how = match r.stop {
+        StopReason::Interrupted => "interrupted (Ctrl-C)".to_string(),
+        _ => format!("stopped by {:<8}", r.stop.name()),
+    };
     println!(
-        "  stopped by {:<8} t = {:.2} s, v = {:.2} km/h, distance = {:.1} m",
-        r.stop.name(),
+        "  {how} t = {:.2} s, v = {:.2} km/h, distance = {:.1} m",
         r.final_time_s,
         r.final_state[sim::system::V] * 3.6,
         distance

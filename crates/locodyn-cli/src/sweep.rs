@@ -5,6 +5,7 @@
 
 use std::collections::BTreeMap;
 use std::fs;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::mpsc;
@@ -40,6 +41,9 @@ pub struct SweepArgs {
 
 /// The metrics of sweep.csv, after the varied values: deterministic figures of summary.json
 /// (its timing is left out, so the same input gives the same file whatever --jobs is).
+/// The error column of a run that Ctrl-C kept from starting.
+const NOT_RUN: &str = "not run: the sweep was interrupted";
+
 const METRICS: [&str; 13] = [
     "stop_reason",
     "final_time_s",
@@ -128,7 +132,14 @@ fn number(x: f64) -> String {
 fn run_one(name: &str, text: &str, set: &[String]) -> Result<Vec<String>, String> {
     let (sc, _) =
         crate::load_text(name, text, set).map_err(|_| "the scenario has errors".to_string())?;
-    let r = sim::run(&sc, &mut |_| {}).map_err(|e| e.to_string())?;
+    let r = sim::run_interruptible(&sc, &mut |_| {
+        if crate::interrupt::requested() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    })
+    .map_err(|e| e.to_string())?;
     let s = locodyn::summary::summary(&sc, &r);
     let num = |v: &serde_json::Value| v.as_f64().map_or(String::new(), number);
     let max_slip = s["max_slip_velocity_mps"]
@@ -243,16 +254,22 @@ pub fn run(a: &SweepArgs) -> ExitCode {
         );
         b
     });
+    crate::interrupt::install();
     let (tx, rx) = mpsc::channel::<(usize, Result<Vec<String>, String>)>();
     let mut rows_for_plot: Vec<(usize, Vec<String>)> = Vec::new();
-    let mut failed = 0usize;
+    let (mut failed, mut stopped, mut not_run) = (0usize, 0usize, 0usize);
     std::thread::scope(|scope| {
         let (sets, text, name) = (&sets, &text, &name);
         scope.spawn(move || {
             pool.install(|| {
                 use rayon::prelude::*;
                 (0..sets.len()).into_par_iter().for_each_with(tx, |tx, i| {
-                    let r = run_one(name, text, &sets[i]);
+                    // After Ctrl-C the runs still to come are not started.
+                    let r = if crate::interrupt::requested() {
+                        Err(NOT_RUN.to_string())
+                    } else {
+                        run_one(name, text, &sets[i])
+                    };
                     let _ = tx.send((i, r));
                 });
             });
@@ -267,6 +284,7 @@ pub fn run(a: &SweepArgs) -> ExitCode {
                 row.extend(runs[next].iter().cloned());
                 match r {
                     Ok(m) => {
+                        stopped += usize::from(m[0] == "interrupted");
                         row.extend(m.iter().cloned());
                         row.push(String::new());
                         if a.metric.is_some() {
@@ -274,7 +292,11 @@ pub fn run(a: &SweepArgs) -> ExitCode {
                         }
                     }
                     Err(e) => {
-                        failed += 1;
+                        if e == NOT_RUN {
+                            not_run += 1;
+                        } else {
+                            failed += 1;
+                        }
                         row.extend(std::iter::repeat_n(String::new(), METRICS.len()));
                         row.push(e);
                     }
@@ -294,6 +316,15 @@ pub fn run(a: &SweepArgs) -> ExitCode {
     });
     if let Some(b) = bar {
         b.finish_and_clear();
+    }
+    if crate::interrupt::requested() {
+        eprintln!(
+            "interrupted (Ctrl-C): of {} runs {} finished ({failed} failed), {stopped} stopped early (stop_reason `interrupted`), {not_run} not run; the rows are in {}",
+            runs.len(),
+            runs.len() - stopped - not_run,
+            file.display()
+        );
+        return ExitCode::from(crate::interrupt::EXIT_CODE);
     }
     println!(
         "{} runs ({} failed) on {jobs} threads: {}",

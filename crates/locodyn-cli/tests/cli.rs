@@ -844,6 +844,93 @@ fn the_table2_ensemble_is_the_table_over_eight_track_seeds() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// Sends Ctrl-C (SIGINT) to `child` once `ready` exists, which the command writes after it has
+/// taken over the signal, and waits for it.
+#[cfg(unix)]
+fn interrupt_when(child: std::process::Child, ready: &std::path::Path) -> std::process::Output {
+    let start = std::time::Instant::now();
+    while !ready.exists() && start.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(ready.exists(), "{} never appeared", ready.display());
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    child.wait_with_output().unwrap()
+}
+
+/// Ctrl-C stops a run where it is and keeps what it computed: the outputs up to then, the
+/// summary's stop reason `interrupted`, a ledger that closes, exit code 130; a sweep writes
+/// the rows of its runs, the unfinished ones marked, and starts no more.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_run_and_a_sweep_and_keeps_what_they_computed() {
+    let out = temp_dir("interrupt");
+    let child = locodyn()
+        .args([
+            "run",
+            &scenario("wu_starting.toml"),
+            "--quiet",
+            "--no-report",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let o = interrupt_when(child, &out.join("scenario.toml"));
+    assert_eq!(o.status.code(), Some(130));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("interrupted (Ctrl-C)"), "{stdout}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["stop_reason"], "interrupted");
+    let t_end = s["final_time_s"].as_f64().unwrap();
+    assert!(t_end > 0.0 && t_end < 20.0, "{t_end}");
+    assert!(s["energy_balance_rel_error"].as_f64().unwrap() < 1e-5);
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let last_t: f64 = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((last_t - t_end).abs() < 1e-9, "{last_t} against {t_end}");
+
+    let child = locodyn()
+        .args([
+            "sweep",
+            &scenario("wu_starting.toml"),
+            "--design",
+            &scenario("wu_starting_table2.csv"),
+            "--jobs",
+            "1",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let o = interrupt_when(child, &out.join("sweep.csv"));
+    assert_eq!(o.status.code(), Some(130));
+    let sweep = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let rows: Vec<&str> = sweep.lines().skip(1).collect();
+    assert_eq!(rows.len(), 10, "{sweep}");
+    assert!(rows[0].contains(",interrupted,"), "{}", rows[0]);
+    for r in &rows[1..] {
+        assert!(r.ends_with("not run: the sweep was interrupted"), "{r}");
+    }
+}
+
 /// Every shipped scenario and benchmark file passes `locodyn check`.
 #[test]
 fn every_shipped_scenario_checks() {

@@ -248,3 +248,48 @@ fn the_jacobian_interval_belongs_to_ros2() {
     ];
     assert!(scenario::load("f.toml", TWO_MASSES, o).is_err());
 }
+
+/// A caller's `Break` from `progress` (Ctrl-C in the CLI) stops the run where it is, with
+/// every driver: the stop reason says so, the final state is the last row recorded and the
+/// ledger closes over the part that ran. `progress` is called after 100 ms of wall time, so
+/// the run is made long enough (1000 s of SD1) never to end before that.
+#[test]
+fn a_break_from_progress_stops_the_run_and_keeps_what_it_computed() {
+    use std::ops::ControlFlow;
+    for method in ["tr_bdf2", "rk4", "ros2_low_damping"] {
+        let sc = load(
+            &sd1(),
+            &[
+                &format!("solver.method=\"{method}\""),
+                "stop.time=\"1000 s\"",
+                "output.interval=\"10 ms\"",
+            ],
+        );
+        let mut calls = 0;
+        let r = sim::run_interruptible(&sc, &mut |_| {
+            calls += 1;
+            ControlFlow::Break(())
+        })
+        .unwrap();
+        assert_eq!(calls, 1, "{method}");
+        assert_eq!(r.stop, StopReason::Interrupted, "{method}");
+        assert!(
+            r.final_time_s > 0.0 && r.final_time_s < 1000.0,
+            "{method}: {}",
+            r.final_time_s
+        );
+        let t = r.series.column("t_s").unwrap();
+        let v = r.series.column("v_mps").unwrap();
+        assert_eq!(*t.last().unwrap(), r.final_time_s, "{method}");
+        assert_eq!(
+            *v.last().unwrap(),
+            r.final_state[sim::system::V],
+            "{method}"
+        );
+        assert!(
+            r.ledger.balance_rel_error.abs() < 1e-6,
+            "{method}: {}",
+            r.ledger.balance_rel_error
+        );
+    }
+}

@@ -11,5 +11,8 @@ pub mod steady;
 pub mod system;
 
 pub use ledger::EnergyLedger;
-pub use run::{check, run, Failure, RunResult, SetupError, SolverStats, StopReason, TimeSeries};
+pub use run::{
+    check, run, run_interruptible, Failure, RunResult, SetupError, SolverStats, StopReason,
+    TimeSeries,
+};
 pub use system::{Inputs, LedgerTerm, SignalBuffers, System};

@@ -14,6 +14,7 @@ mod linear;
 mod rosenbrock;
 
 use std::cell::{Cell, RefCell};
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 use diffsol::{
@@ -45,6 +46,9 @@ pub enum StopReason {
     Speed,
     /// Numerical trouble; everything recorded up to it is kept.
     Failure(Failure),
+    /// The caller asked the run to stop (its `progress` returned `Break`); everything recorded
+    /// up to it is kept.
+    Interrupted,
 }
 
 impl StopReason {
@@ -54,6 +58,7 @@ impl StopReason {
             StopReason::Distance => "distance",
             StopReason::Speed => "speed",
             StopReason::Failure(_) => "failure",
+            StopReason::Interrupted => "interrupted",
         }
     }
 }
@@ -743,6 +748,20 @@ pub fn check(sc: &Scenario) -> Result<(), SetupError> {
 
 /// Runs a scenario. `progress` is called now and then with the simulated time.
 pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, SetupError> {
+    run_interruptible(sc, &mut |t| {
+        progress(t);
+        ControlFlow::Continue(())
+    })
+}
+
+/// Runs a scenario that the caller may stop: `progress` is called about every 100 ms of wall
+/// time with the simulated time, and a `Break` from it ends the run there with
+/// [`StopReason::Interrupted`] and everything recorded so far (the final state recorded as in
+/// any other stop).
+pub fn run_interruptible(
+    sc: &Scenario,
+    progress: &mut dyn FnMut(f64) -> ControlFlow<()>,
+) -> Result<RunResult, SetupError> {
     let Prepared {
         system,
         mut controllers,
@@ -861,7 +880,7 @@ fn integrate<Mat, Lin>(
     setup: &Setup,
     ctx: &Loop,
     book: &mut Book,
-    progress: &mut dyn FnMut(f64),
+    progress: &mut dyn FnMut(f64) -> ControlFlow<()>,
 ) -> Result<Outcome, SetupError>
 where
     Mat: diffsol::Matrix<T = f64> + diffsol::DefaultSolver,
@@ -1029,7 +1048,7 @@ impl Loop<'_> {
         &self,
         solver: &mut S,
         book: &mut Book,
-        progress: &mut dyn FnMut(f64),
+        progress: &mut dyn FnMut(f64) -> ControlFlow<()>,
     ) -> Outcome
     where
         Eqn: OdeEquations<T = f64> + 'p,
@@ -1085,7 +1104,9 @@ impl Loop<'_> {
                             }
                             self.record_until(solver, rec, controllers, &mut buf, &mut y_buf, tc);
                             if last_progress.elapsed().as_millis() > 100 {
-                                progress(tc);
+                                if progress(tc).is_break() {
+                                    break 'outer StopReason::Interrupted;
+                                }
                                 last_progress = Instant::now();
                             }
                         }
@@ -1134,6 +1155,15 @@ impl Loop<'_> {
                 }
             }
             t = t_next;
+            // Also at the segments' ends: under a fast controller most segments end in a step
+            // that reaches the stop time, which is not an internal step. The clock is read
+            // every 64 segments only.
+            if restarts % 64 == 0 && last_progress.elapsed().as_millis() > 100 {
+                if progress(t).is_break() {
+                    break StopReason::Interrupted;
+                }
+                last_progress = Instant::now();
+            }
             if t >= self.stop_time - tol(self.stop_time) {
                 break StopReason::Time;
             }

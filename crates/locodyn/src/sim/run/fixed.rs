@@ -7,6 +7,7 @@
 //! says how to check it); a state that leaves it grows without bound and the run stops with the
 //! state named, keeping what it recorded.
 
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 use super::{Book, Failure, Loop, Outcome, Setup, SolverStats, StopReason};
@@ -131,7 +132,7 @@ impl Loop<'_> {
         &self,
         setup: &Setup,
         book: &mut Book,
-        progress: &mut dyn FnMut(f64),
+        progress: &mut dyn FnMut(f64) -> ControlFlow<()>,
         stepper: &mut S,
     ) -> Outcome {
         let (controllers, rec, log) = (
@@ -245,14 +246,18 @@ impl Loop<'_> {
                     }
                 }
                 y.copy_from_slice(&st.y1);
+                // The clock is read every 256 steps only: at a 1 kHz controller reading it at
+                // every sample cost 2 % of the loop. Inside the segment, so that a run whose
+                // segments are long (no controller) reports and can be stopped too.
+                if steps % 256 == 0 && last_progress.elapsed().as_millis() > 100 {
+                    if progress(t1).is_break() {
+                        t = t1;
+                        break 'outer StopReason::Interrupted;
+                    }
+                    last_progress = Instant::now();
+                }
             }
             t = t_next;
-            // The clock is read every 256 segments only: at a 1 kHz controller reading it at
-            // every sample cost 2 % of the loop.
-            if restarts % 256 == 0 && last_progress.elapsed().as_millis() > 100 {
-                progress(t);
-                last_progress = Instant::now();
-            }
             if t >= self.stop_time - tol(self.stop_time) {
                 break StopReason::Time;
             }
