@@ -679,14 +679,22 @@ fn cmd_run(
         }
     });
     print_summary(&sc, &result, &out);
-    // The design checks' warnings, with their numbers (also in summary.json).
+    // The design checks' warnings, with their numbers; all of them are in summary.json, the
+    // terminal shows the first few of each check (six slip controllers near the same modes
+    // gave 23 lines of one check on the seed-002 start).
+    const SHOWN: usize = 3;
     for c in summary["design_checks"].as_array().into_iter().flatten() {
         if c["status"] == "warning" {
-            for m in c["messages"].as_array().into_iter().flatten() {
+            let check = c["check"].as_str().unwrap_or("");
+            let messages = c["messages"].as_array().map_or(&[][..], Vec::as_slice);
+            for m in messages.iter().take(SHOWN) {
+                eprintln!("warning: {check}: {}", m.as_str().unwrap_or(""));
+            }
+            if messages.len() > SHOWN {
                 eprintln!(
-                    "warning: {}: {}",
-                    c["check"].as_str().unwrap_or(""),
-                    m.as_str().unwrap_or("")
+                    "warning: {check}: {} more like these in {}",
+                    messages.len() - SHOWN,
+                    out.join("summary.json").display()
                 );
             }
         }

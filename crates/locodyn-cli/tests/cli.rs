@@ -931,6 +931,44 @@ fn ctrl_c_stops_a_run_and_a_sweep_and_keeps_what_they_computed() {
     }
 }
 
+/// The terminal shows the first three messages of a design check and says how many more
+/// summary.json holds: the seed-002 start's six drive modes in the corrugation band.
+#[test]
+fn the_terminal_shows_a_few_warnings_of_a_check_and_points_to_the_rest() {
+    let out = temp_dir("warnings");
+    let o = locodyn()
+        .args([
+            "run",
+            &scenario("wu_starting.toml"),
+            "--set",
+            "stop.time=\"1 s\"",
+        ])
+        .args(["--quiet", "--no-report", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let shown = err
+        .lines()
+        .filter(|l| l.starts_with("warning: rail_corrugation_risk: at the running speed"))
+        .count();
+    assert_eq!(shown, 3, "{err}");
+    assert!(
+        err.contains("warning: rail_corrugation_risk: 3 more like these in"),
+        "{err}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let check = s["design_checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["check"] == "rail_corrugation_risk")
+        .unwrap();
+    assert_eq!(check["messages"].as_array().unwrap().len(), 6);
+}
+
 /// Every shipped scenario and benchmark file passes `locodyn check`.
 #[test]
 fn every_shipped_scenario_checks() {
