@@ -677,47 +677,85 @@ fn command_flags_out_of_range_are_errors_with_the_bound() {
             String::from_utf8_lossy(&o.stderr).into_owned(),
         )
     };
-    let patch = ["adhesion", "--a", "6 mm", "--b", "6 mm"];
-    for (extra, message) in [
+    let dir = temp_dir("flags");
+    std::fs::write(dir.join("timeseries.csv"), "t_s,x_m,x\n0,0,1\n1,1,2\n").unwrap();
+    let file = |name: &str, text: &str| {
+        let f = dir.join(name);
+        std::fs::write(&f, text).unwrap();
+        f.to_str().unwrap().to_string()
+    };
+    let (zero, gap) = (
+        file("zero.csv", "creep,force_over_load,speed_mps\n0.01,0.3,0\n"),
+        file("gap.csv", "t_s,v\n0,1\n1,nan\n"),
+    );
+    let run_dir = dir.to_str().unwrap();
+    let patch = ["--a", "6 mm", "--b", "6 mm"];
+    let adhesion = |extra: &[&'static str]| [&["adhesion"][..], &patch, extra].concat();
+    let refused: Vec<(Vec<&str>, &str)> = vec![
         (
-            &["--a", "0 mm", "--b", "6 mm"][..],
+            vec!["adhesion", "--a", "0 mm", "--b", "6 mm"],
             "--a \"0 mm\" must be > 0, found 0 m",
         ),
         (
-            &["--a", "-3 mm", "--b", "6 mm"],
+            vec!["adhesion", "--a", "-3 mm", "--b", "6 mm"],
             "--a \"-3 mm\" must be > 0, found -0.003 m",
         ),
+        (adhesion(&["--mu0", "-0.3"]), "--mu0 \"-0.3\" must be > 0"),
         (
-            &["--a", "6 mm", "--b", "6 mm", "--mu0", "-0.3"],
-            "--mu0 \"-0.3\" must be > 0",
-        ),
-        (
-            &["--a", "6 mm", "--b", "6 mm", "--wheel-load", "0 kN"],
+            adhesion(&["--wheel-load", "0 kN"]),
             "must be > 0, found 0 N",
         ),
+        (adhesion(&["--poisson", "0.5"]), "must be below 0.5"),
         (
-            &["--a", "6 mm", "--b", "6 mm", "--poisson", "0.5"],
-            "must be below 0.5",
-        ),
-        (
-            &["--model", "curve", "--scale", "0"],
+            vec!["adhesion", "--model", "curve", "--scale", "0"],
             "--scale \"0\" must be > 0",
         ),
         (
-            &["--model", "hyperbolic", "--k-per-kmh", "-1"],
+            vec!["adhesion", "--model", "hyperbolic", "--k-per-kmh", "-1"],
             "--k-per-kmh must be ≥ 0",
         ),
-    ] {
-        let (code, _, err) = run(&[&["adhesion"][..], extra].concat());
-        assert_eq!(code, Some(1), "{extra:?}: {err}");
-        assert!(err.contains(message), "{extra:?}: {err}");
+        (
+            vec![
+                "irregularity",
+                "--class",
+                "5",
+                "--length",
+                "-100 m",
+                "--out",
+                "x.csv",
+            ],
+            "--length \"-100 m\" must be > 0",
+        ),
+        (
+            vec![
+                "spectrum", run_dir, "--signal", "x", "--from", "10 s", "--to", "5 s",
+            ],
+            "--to (5 s) must be after --from (10 s)",
+        ),
+        (
+            [&["fit-adhesion", zero.as_str()][..], &patch].concat(),
+            "zero.csv:2:3: speed_mps must be > 0, found 0",
+        ),
+        // A gap in measured data written as NaN is located, not carried into the deviations.
+        (
+            vec!["compare", run_dir, gap.as_str(), "--map", "x=v"],
+            "gap.csv:3:2: `nan` is not a finite number (v)",
+        ),
+        (vec!["schema", "--bogus"], "unexpected argument"),
+    ];
+    for (args, message) in &refused {
+        let (code, _, err) = run(args);
+        assert_eq!(code, Some(1), "{args:?}: {err}");
+        assert!(err.contains(message), "{args:?}: {err}");
     }
     // Braking creep and a train running backwards are values, not flags: F is odd in the creep.
-    let (code, out, err) = run(&[
-        &patch[..],
-        &["--creep", "-0.01,0.01", "--speed", "-10 km/h", "--json"],
-    ]
-    .concat());
+    let (code, out, err) = run(&adhesion(&[
+        "--creep",
+        "-0.01,0.01",
+        "--speed",
+        "-10 km/h",
+        "--json",
+    ]));
     assert_eq!(code, Some(0), "{err}");
     let pts: serde_json::Value = serde_json::from_str(&out).unwrap();
     let f: Vec<f64> = pts
@@ -727,88 +765,18 @@ fn command_flags_out_of_range_are_errors_with_the_bound() {
         .map(|p| p["force_n"].as_f64().unwrap())
         .collect();
     assert!(f[0] < 0.0 && (f[0] + f[1]).abs() < 1e-9 * f[1], "{f:?}");
-    let (code, _, err) = run(&[
-        "irregularity",
-        "--class",
-        "5",
-        "--length",
-        "-100 m",
-        "--out",
-        "x.csv",
-    ]);
-    assert_eq!(code, Some(1), "{err}");
-    assert!(err.contains("--length \"-100 m\" must be > 0"), "{err}");
-    let dir = temp_dir("flags");
-    std::fs::write(dir.join("timeseries.csv"), "t_s,x_m,x\n0,0,1\n1,1,2\n").unwrap();
-    let (code, _, err) = run(&[
-        "spectrum",
-        dir.to_str().unwrap(),
-        "--signal",
-        "x",
-        "--from",
-        "10 s",
-        "--to",
-        "5 s",
-    ]);
-    assert_eq!(code, Some(1), "{err}");
-    assert!(
-        err.contains("--to (5 s) must be after --from (10 s)"),
-        "{err}"
-    );
     // Six copies of one point determine none of the five parameters.
-    let same = dir.join("same.csv");
-    std::fs::write(
-        &same,
-        format!("creep,force_over_load\n{}", "0.01,0.3\n".repeat(6)),
-    )
-    .unwrap();
-    let (code, out, err) = run(&[
-        "fit-adhesion",
-        same.to_str().unwrap(),
-        "--a",
-        "6 mm",
-        "--b",
-        "6 mm",
-    ]);
+    let same = file(
+        "same.csv",
+        &format!("creep,force_over_load\n{}", "0.01,0.3\n".repeat(6)),
+    );
+    let (code, out, err) = run(&[&["fit-adhesion", same.as_str()][..], &patch].concat());
     assert_eq!(code, Some(0), "{err}");
     assert_eq!(
         out.matches("(not determined by the data)").count(),
         5,
         "{out}"
     );
-    let zero = dir.join("zero.csv");
-    std::fs::write(&zero, "creep,force_over_load,speed_mps\n0.01,0.3,0\n").unwrap();
-    let (code, _, err) = run(&[
-        "fit-adhesion",
-        zero.to_str().unwrap(),
-        "--a",
-        "6 mm",
-        "--b",
-        "6 mm",
-    ]);
-    assert_eq!(code, Some(1), "{err}");
-    assert!(
-        err.contains("zero.csv:2:3: speed_mps must be > 0, found 0"),
-        "{err}"
-    );
-    // A gap in measured data written as NaN is located, not carried into the deviations.
-    let gap = dir.join("gap.csv");
-    std::fs::write(&gap, "t_s,v\n0,1\n1,nan\n").unwrap();
-    let (code, _, err) = run(&[
-        "compare",
-        dir.to_str().unwrap(),
-        gap.to_str().unwrap(),
-        "--map",
-        "x=v",
-    ]);
-    assert_eq!(code, Some(1), "{err}");
-    assert!(
-        err.contains("gap.csv:3:2: `nan` is not a finite number (v)"),
-        "{err}"
-    );
-    let (code, _, err) = run(&["schema", "--bogus"]);
-    assert_eq!(code, Some(1), "{err}");
-    assert!(err.contains("unexpected argument"), "{err}");
     assert_eq!(run(&["--version"]).0, Some(0));
 }
 
@@ -844,10 +812,19 @@ fn the_table2_ensemble_is_the_table_over_eight_track_seeds() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// Sends Ctrl-C (SIGINT) to `child` once `ready` exists, which the command writes after it has
-/// taken over the signal, and waits for it.
+/// Runs `locodyn ARGS --out OUT`, sends it Ctrl-C (SIGINT) once OUT/`ready` exists, which the
+/// command writes after it has taken over the signal, and waits for it.
 #[cfg(unix)]
-fn interrupt_when(child: std::process::Child, ready: &std::path::Path) -> std::process::Output {
+fn interrupted(args: &[&str], out: &std::path::Path, ready: &str) -> std::process::Output {
+    let child = locodyn()
+        .args(args)
+        .args(["--quiet", "--out"])
+        .arg(out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let ready = out.join(ready);
     let start = std::time::Instant::now();
     while !ready.exists() && start.elapsed().as_secs() < 60 {
         std::thread::sleep(std::time::Duration::from_millis(20));
@@ -869,20 +846,8 @@ fn interrupt_when(child: std::process::Child, ready: &std::path::Path) -> std::p
 #[test]
 fn ctrl_c_stops_a_run_and_a_sweep_and_keeps_what_they_computed() {
     let out = temp_dir("interrupt");
-    let child = locodyn()
-        .args([
-            "run",
-            &scenario("wu_starting.toml"),
-            "--quiet",
-            "--no-report",
-            "--out",
-        ])
-        .arg(&out)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let o = interrupt_when(child, &out.join("scenario.toml"));
+    let start = scenario("wu_starting.toml");
+    let o = interrupted(&["run", &start, "--no-report"], &out, "scenario.toml");
     assert_eq!(o.status.code(), Some(130));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("interrupted (Ctrl-C)"), "{stdout}");
@@ -904,23 +869,9 @@ fn ctrl_c_stops_a_run_and_a_sweep_and_keeps_what_they_computed() {
         .unwrap();
     assert!((last_t - t_end).abs() < 1e-9, "{last_t} against {t_end}");
 
-    let child = locodyn()
-        .args([
-            "sweep",
-            &scenario("wu_starting.toml"),
-            "--design",
-            &scenario("wu_starting_table2.csv"),
-            "--jobs",
-            "1",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let o = interrupt_when(child, &out.join("sweep.csv"));
+    let table = scenario("wu_starting_table2.csv");
+    let sweep = ["sweep", &start, "--design", &table, "--jobs", "1"];
+    let o = interrupted(&sweep, &out, "sweep.csv");
     assert_eq!(o.status.code(), Some(130));
     let sweep = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let rows: Vec<&str> = sweep.lines().skip(1).collect();
