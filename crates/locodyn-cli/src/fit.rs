@@ -79,20 +79,19 @@ fn read_points(
         };
         // Speeds and loads of the rows must be positive: a creep divides by the one and F/Q
         // by the other.
-        let positive = |i: usize| -> Result<f64, String> {
+        let positive = |i: usize, e: Expect| -> Result<f64, String> {
             let v = num(i)?;
-            if v > 0.0 {
-                Ok(v)
-            } else {
-                Err(format!(
-                    "{name}:{line}:{}: {} must be > 0, found {v}",
+            match e.sign_violation(v, false) {
+                None => Ok(v),
+                Some(why) => Err(format!(
+                    "{name}:{line}:{}: {} {why}",
                     i + 1,
                     header.get(i).unwrap_or("?")
-                ))
+                )),
             }
         };
         let v = match speed {
-            Some(i) => positive(i)?,
+            Some(i) => positive(i, Expect::SPEED)?,
             None => default_speed,
         };
         let s = match (creep, slip) {
@@ -104,7 +103,7 @@ fn read_points(
             creep: s,
             speed_mps: v,
             wheel_load_n: match load {
-                Some(i) => positive(i)?,
+                Some(i) => positive(i, Expect::FORCE)?,
                 None => default_load,
             },
             force_over_load: num(force)?,

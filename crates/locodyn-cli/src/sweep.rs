@@ -39,11 +39,11 @@ pub struct SweepArgs {
     overrides: crate::Overrides,
 }
 
-/// The metrics of sweep.csv, after the varied values: deterministic figures of summary.json
-/// (its timing is left out, so the same input gives the same file whatever --jobs is).
 /// The error column of a run that Ctrl-C kept from starting.
 const NOT_RUN: &str = "not run: the sweep was interrupted";
 
+/// The metrics of sweep.csv, after the varied values: deterministic figures of summary.json
+/// (its timing is left out, so the same input gives the same file whatever --jobs is).
 const METRICS: [&str; 13] = [
     "stop_reason",
     "final_time_s",

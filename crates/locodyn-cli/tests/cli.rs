@@ -734,7 +734,7 @@ fn command_flags_out_of_range_are_errors_with_the_bound() {
         ),
         (
             [&["fit-adhesion", zero.as_str()][..], &patch].concat(),
-            "zero.csv:2:3: speed_mps must be > 0, found 0",
+            "zero.csv:2:3: speed_mps must be > 0, found 0 m/s",
         ),
         // A gap in measured data written as NaN is located, not carried into the deviations.
         (
