@@ -464,6 +464,11 @@ fn cmd_modes_vary(
         eprintln!("error: --vary `{vary}`: no values");
         return ExitCode::from(1);
     }
+    // A plot that cannot be written fails before the analyses, not after them.
+    if let Some(Err(e)) = plot.map(plot::check_target) {
+        eprintln!("error: {e}");
+        return ExitCode::from(1);
+    }
     let mut rows = Vec::new();
     for v in &values {
         let (mut s, p) = match point.with(path.trim(), v) {

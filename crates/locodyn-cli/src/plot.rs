@@ -85,6 +85,19 @@ pub fn chart(
     legend: LegendPosition,
 ) -> Result<(), String> {
     register();
+    if check_target(path)? {
+        let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
+        draw(root, title, x_label, y_label, series, scale, legend)
+    } else {
+        let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+        draw(root, title, x_label, y_label, series, scale, legend)
+    }
+}
+
+/// Whether a plot can be written to `path`: its directory exists and it ends in .png or .svg
+/// (true for .svg). Commands whose work comes before their plot ask it first, so that a wrong
+/// name fails before the work.
+pub fn check_target(path: &Path) -> Result<bool, String> {
     if let Some(dir) = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty() && !d.is_dir())
@@ -100,14 +113,8 @@ pub fn chart(
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase());
     match ext.as_deref() {
-        Some("png") => {
-            let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-            draw(root, title, x_label, y_label, series, scale, legend)
-        }
-        Some("svg") => {
-            let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
-            draw(root, title, x_label, y_label, series, scale, legend)
-        }
+        Some("png") => Ok(false),
+        Some("svg") => Ok(true),
         _ => Err(format!(
             "{}: the plot file must end in .png or .svg",
             path.display()

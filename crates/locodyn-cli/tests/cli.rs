@@ -689,6 +689,7 @@ fn command_flags_out_of_range_are_errors_with_the_bound() {
         file("gap.csv", "t_s,v\n0,1\n1,nan\n"),
     );
     let run_dir = dir.to_str().unwrap();
+    let sd1 = benchmark("sd1.toml");
     let patch = ["--a", "6 mm", "--b", "6 mm"];
     let adhesion = |extra: &[&'static str]| [&["adhesion"][..], &patch, extra].concat();
     let refused: Vec<(Vec<&str>, &str)> = vec![
@@ -742,11 +743,28 @@ fn command_flags_out_of_range_are_errors_with_the_bound() {
             "gap.csv:3:2: `nan` is not a finite number (v)",
         ),
         (vec!["schema", "--bogus"], "unexpected argument"),
+        // A plot that cannot be written fails before the analyses, not after them.
+        (
+            vec![
+                "modes",
+                &sd1,
+                "--vary",
+                "parameters.x=1,2",
+                "--plot",
+                "modes.gif",
+            ],
+            "modes.gif: the plot file must end in .png or .svg",
+        ),
+        (
+            vec!["modes", &sd1, "--acceleration", "100 m/s^2"],
+            "no steady state at the chosen acceleration, a traction of",
+        ),
     ];
     for (args, message) in &refused {
-        let (code, _, err) = run(args);
+        let (code, out, err) = run(args);
         assert_eq!(code, Some(1), "{args:?}: {err}");
         assert!(err.contains(message), "{args:?}: {err}");
+        assert_eq!(out, "", "{args:?}: nothing is printed before the error");
     }
     // Braking creep and a train running backwards are values, not flags: F is odd in the creep.
     let (code, out, err) = run(&adhesion(&[

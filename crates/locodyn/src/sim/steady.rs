@@ -716,6 +716,8 @@ pub fn solve_held(
     if base.motor_torque_nm.iter().all(|t| *t == 0.0) {
         return Err("an operating point at a chosen traction or slip scales the motors' torque commands, and every command is zero (a motor under V/f control takes none)".into());
     }
+    // The target as asked, for the message; an acceleration is held as the traction it needs.
+    let asked = target;
     let target = match target {
         HeldTarget::Acceleration(a) => {
             let f = system.forces(0.0, y0, &base);
@@ -782,9 +784,11 @@ pub fn solve_held(
         }
         Err(norm) => Err(format!(
             "no steady state at the chosen {} (largest residual {norm:.3e}): {}",
-            match target {
-                HeldTarget::Slip(_) => "slip",
-                _ => "traction",
+            match (asked, target) {
+                (HeldTarget::Acceleration(_), HeldTarget::Traction(f)) =>
+                    format!("acceleration, a traction of {:.1} kN", f / 1e3),
+                (HeldTarget::Slip(_), _) => "slip".to_string(),
+                _ => "traction".to_string(),
             },
             "it may lie beyond the adhesion limit, or the motors cannot give the torque"
         )),
