@@ -179,6 +179,9 @@ pub fn run(a: &SweepArgs) -> ExitCode {
     if let Some(Err(e)) = a.metric.as_deref().map(metric_column) {
         return fail(e);
     }
+    if a.jobs == Some(0) {
+        return fail("--jobs 0: give at least 1 parallel run (without --jobs, all cores)".into());
+    }
     if let Some((i, r)) = runs
         .iter()
         .enumerate()
@@ -240,8 +243,7 @@ pub fn run(a: &SweepArgs) -> ExitCode {
     }
     let jobs = a
         .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .max(1);
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let pool = match rayon::ThreadPoolBuilder::new().num_threads(jobs).build() {
         Ok(p) => p,
         Err(e) => return fail(format!("cannot start {jobs} threads: {e}")),

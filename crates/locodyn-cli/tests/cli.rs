@@ -743,6 +743,10 @@ fn command_flags_out_of_range_are_errors_with_the_bound() {
             "gap.csv:3:2: `nan` is not a finite number (v)",
         ),
         (vec!["schema", "--bogus"], "unexpected argument"),
+        (
+            vec!["sweep", &sd1, "--vary", "parameters.x=1", "--jobs", "0"],
+            "--jobs 0: give at least 1 parallel run",
+        ),
         // A plot that cannot be written fails before the analyses, not after them.
         (
             vec![
