@@ -213,8 +213,13 @@ pub fn run(a: &SweepArgs) -> ExitCode {
         match crate::load_text(&name, &text, set) {
             Ok((sc, _)) => scenario_name = sc.name.clone(),
             Err(code) => {
+                // A design's run is its row: the line of the file it came from.
+                let line = a
+                    .design
+                    .as_ref()
+                    .map_or(String::new(), |d| format!("{}:{}: ", d.display(), i + 2));
                 eprintln!(
-                    "error: run {} ({}) is not a valid scenario",
+                    "error: {line}run {} ({}) is not a valid scenario",
                     i + 1,
                     set.join(" ")
                 );

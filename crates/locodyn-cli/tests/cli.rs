@@ -684,9 +684,10 @@ fn command_flags_out_of_range_are_errors_with_the_bound() {
         std::fs::write(&f, text).unwrap();
         f.to_str().unwrap().to_string()
     };
-    let (zero, gap) = (
+    let (zero, gap, design) = (
         file("zero.csv", "creep,force_over_load,speed_mps\n0.01,0.3,0\n"),
         file("gap.csv", "t_s,v\n0,1\n1,nan\n"),
+        file("design.csv", "train.initial_speed\n10 m/s\n-5 kg\n"),
     );
     let run_dir = dir.to_str().unwrap();
     let sd1 = benchmark("sd1.toml");
@@ -743,6 +744,11 @@ fn command_flags_out_of_range_are_errors_with_the_bound() {
             "gap.csv:3:2: `nan` is not a finite number (v)",
         ),
         (vec!["schema", "--bogus"], "unexpected argument"),
+        // A design's bad value names the file's line.
+        (
+            vec!["sweep", &sd1, "--design", design.as_str()],
+            "design.csv:3: run 2 (train.initial_speed=-5 kg) is not a valid scenario",
+        ),
         (
             vec!["sweep", &sd1, "--vary", "parameters.x=1", "--jobs", "0"],
             "--jobs 0: give at least 1 parallel run",
