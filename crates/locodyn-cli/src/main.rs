@@ -48,6 +48,9 @@ struct Overrides {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario (the embedded default scenario without SCENARIO).
+    ///
+    /// Ctrl-C stops the run where it is and writes what it has computed (stop_reason
+    /// `interrupted`, exit code 130); a second Ctrl-C quits at once.
     Run {
         scenario: Option<PathBuf>,
         /// Output directory (default: out/<scenario name>).
@@ -113,6 +116,9 @@ enum Command {
     Irregularity(Box<irregularity::IrregularityArgs>),
     /// Runs a scenario over varied values (cartesian product or a design table) in parallel
     /// and writes one row of metrics per run to DIR/sweep.csv.
+    ///
+    /// Ctrl-C stops the runs under way (their rows say `interrupted`) and starts no more (their
+    /// rows say `not run`); exit code 130.
     Sweep(Box<sweep::SweepArgs>),
     /// Compares a run with measured data (by time or distance): deviations and plots.
     Compare(Box<compare::CompareArgs>),
