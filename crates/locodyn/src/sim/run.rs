@@ -746,6 +746,32 @@ pub fn check(sc: &Scenario) -> Result<(), SetupError> {
     prepare(sc).map(|_| ())
 }
 
+/// The caller's `progress`, called at most every 100 ms of wall time (the drivers ask it
+/// between steps; a run of SD1 takes ten thousand).
+struct Progress<'a> {
+    call: &'a mut dyn FnMut(f64) -> ControlFlow<()>,
+    last: Instant,
+}
+
+impl<'a> Progress<'a> {
+    fn new(call: &'a mut dyn FnMut(f64) -> ControlFlow<()>) -> Self {
+        Progress {
+            call,
+            last: Instant::now(),
+        }
+    }
+
+    /// Reports the simulated time `t` if 100 ms have passed since the last report; true if
+    /// the caller then asks the run to stop.
+    fn asks_to_stop(&mut self, t: f64) -> bool {
+        if self.last.elapsed().as_millis() <= 100 {
+            return false;
+        }
+        self.last = Instant::now();
+        (self.call)(t).is_break()
+    }
+}
+
 /// Runs a scenario. `progress` is called now and then with the simulated time.
 pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, SetupError> {
     run_interruptible(sc, &mut |t| {
@@ -1067,7 +1093,7 @@ impl Loop<'_> {
         let mut bp_index = 0;
         let mut restarts = 0;
         let tol = |t: f64| 1e-9 * t.abs().max(1.0);
-        let mut last_progress = Instant::now();
+        let mut progress = Progress::new(progress);
 
         // The sample at t = 0, after the controllers' first update.
         read_state(solver.state().y, &mut buf, &mut y_buf);
@@ -1103,11 +1129,8 @@ impl Loop<'_> {
                                 break 'outer StopReason::Failure(f);
                             }
                             self.record_until(solver, rec, controllers, &mut buf, &mut y_buf, tc);
-                            if last_progress.elapsed().as_millis() > 100 {
-                                if progress(tc).is_break() {
-                                    break 'outer StopReason::Interrupted;
-                                }
-                                last_progress = Instant::now();
+                            if progress.asks_to_stop(tc) {
+                                break 'outer StopReason::Interrupted;
                             }
                         }
                         Ok(OdeSolverStopReason::TstopReached) => {
@@ -1158,11 +1181,8 @@ impl Loop<'_> {
             // Also at the segments' ends: under a fast controller most segments end in a step
             // that reaches the stop time, which is not an internal step. The clock is read
             // every 64 segments only.
-            if restarts % 64 == 0 && last_progress.elapsed().as_millis() > 100 {
-                if progress(t).is_break() {
-                    break StopReason::Interrupted;
-                }
-                last_progress = Instant::now();
+            if restarts % 64 == 0 && progress.asks_to_stop(t) {
+                break StopReason::Interrupted;
             }
             if t >= self.stop_time - tol(self.stop_time) {
                 break StopReason::Time;

@@ -8,9 +8,8 @@
 //! state named, keeping what it recorded.
 
 use std::ops::ControlFlow;
-use std::time::Instant;
 
-use super::{Book, Failure, Loop, Outcome, Setup, SolverStats, StopReason};
+use super::{Book, Failure, Loop, Outcome, Progress, Setup, SolverStats, StopReason};
 use crate::sim::system::{V, X};
 
 /// A one-step method with fixed steps, driven by [`Loop::drive_fixed`].
@@ -153,7 +152,7 @@ impl Loop<'_> {
         // Without a stop on distance or speed the event functions are constants: not asked.
         let stop_events = setup.sc.stop.distance_m.is_some() || setup.sc.stop.speed_mps.is_some();
         let (mut t, mut bp_index, mut steps, mut restarts) = (0.0, 0, 0usize, 0usize);
-        let mut last_progress = Instant::now();
+        let mut progress = Progress::new(progress);
         let stop = 'outer: loop {
             while bp_index < self.time_bps.len() && self.time_bps[bp_index] <= t + tol(t) {
                 bp_index += 1;
@@ -249,12 +248,9 @@ impl Loop<'_> {
                 // The clock is read every 256 steps only: at a 1 kHz controller reading it at
                 // every sample cost 2 % of the loop. Inside the segment, so that a run whose
                 // segments are long (no controller) reports and can be stopped too.
-                if steps % 256 == 0 && last_progress.elapsed().as_millis() > 100 {
-                    if progress(t1).is_break() {
-                        t = t1;
-                        break 'outer StopReason::Interrupted;
-                    }
-                    last_progress = Instant::now();
+                if steps % 256 == 0 && progress.asks_to_stop(t1) {
+                    t = t1;
+                    break 'outer StopReason::Interrupted;
                 }
             }
             t = t_next;
