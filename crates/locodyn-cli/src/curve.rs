@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use locodyn::analysis::{traction_curve, TractionCurve};
+use locodyn::analysis::{drives_left_out, traction_curve, TractionCurve};
 use locodyn::scenario::Scenario;
 use serde_json::{json, Value};
 
@@ -182,11 +182,9 @@ fn te_at(c: &TractionCurve, v: f64) -> f64 {
 
 pub fn run(sc: &Scenario, out: Option<PathBuf>, json_out: bool) -> Result<(), String> {
     let c = traction_curve(sc, &sc.curve)?;
-    if !sc.drives.is_empty() {
-        let names: Vec<&str> = sc.drives.iter().map(|d| d.name.as_str()).collect();
+    if let Some(names) = drives_left_out(sc) {
         eprintln!(
-            "warning: the drive networks ({}) are not part of the static curve, which counts the traction units only",
-            names.join(", ")
+            "warning: the drive networks ({names}) are not part of the static curve, which counts the traction units only"
         );
     }
     let out = out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}_curve", sc.name)));

@@ -235,23 +235,26 @@ fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     0.5 * (a + b)
 }
 
+/// The names of the scenario's drive networks, which the static curve leaves out, joined by
+/// commas; None without any.
+pub fn drives_left_out(sc: &Scenario) -> Option<String> {
+    (!sc.drives.is_empty()).then(|| {
+        sc.drives
+            .iter()
+            .map(|d| d.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    })
+}
+
 /// Computes the traction curve of a scenario's traction units; an error for a train without
 /// one, whose curve would be zero at every speed (drive networks, `[drives]`, are not part of
 /// the static curve: their tractive effort comes from a run).
 pub fn traction_curve(sc: &Scenario, spec: &CurveSpec) -> Result<TractionCurve, String> {
     if !sc.train.vehicles.iter().any(|v| v.traction.is_some()) {
-        let drives = if sc.drives.is_empty() {
-            String::new()
-        } else {
-            format!(
-                "; its drive networks ({}) are not part of the static curve: their tractive effort comes from `locodyn run`",
-                sc.drives
-                    .iter()
-                    .map(|d| d.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        };
+        let drives = drives_left_out(sc).map_or(String::new(), |names| {
+            format!("; its drive networks ({names}) are not part of the static curve: their tractive effort comes from `locodyn run`")
+        });
         return Err(format!(
             "the train of `{}` has no traction unit (a vehicle with `traction = {{ max_force, power, ... }}`), so its tractive-effort curve is zero{drives}",
             sc.name

@@ -7,4 +7,4 @@ pub mod metrics;
 pub mod modes;
 pub mod spectrum;
 
-pub use curve::{traction_curve, CurveSpec, LoadCase, TractionCurve};
+pub use curve::{drives_left_out, traction_curve, CurveSpec, LoadCase, TractionCurve};
