@@ -236,7 +236,14 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
                 points: &pts,
                 markers: false,
             }];
-            crate::plot::line_chart(file, "Adhesion limit", "speed [km/h]", "mu [-]", &s, false)?;
+            crate::plot::line_chart(
+                file,
+                "Adhesion limit",
+                "speed [km/h]",
+                "mu [-]",
+                &s,
+                crate::plot::Scale::Linear,
+            )?;
         }
         if a.json {
             let j: Vec<_> = rows
@@ -352,7 +359,7 @@ pub fn run(a: &AdhesionArgs) -> Result<(), String> {
             "creep s [-]",
             "F/Q [-]",
             &series,
-            true,
+            crate::plot::Scale::LogX,
         )?;
     }
     if a.json {

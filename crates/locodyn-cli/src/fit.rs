@@ -258,5 +258,12 @@ fn plot_fit(
         "Polach fit: mu0 = {:.3}, A = {:.3}, B = {:.3} s/m, kA = {:.3}, kS = {:.3}",
         params.mu0, params.a_ratio, params.b_spm, params.k_a, params.k_s
     );
-    crate::plot::line_chart(file, &title, "creep s [-]", "F/Q [-]", &series, true)
+    crate::plot::line_chart(
+        file,
+        &title,
+        "creep s [-]",
+        "F/Q [-]",
+        &series,
+        crate::plot::Scale::LogX,
+    )
 }

@@ -554,7 +554,7 @@ fn cmd_modes_vary(
             &format!("{path} [SI]"),
             "damped frequency [Hz]",
             &series,
-            false,
+            plot::Scale::Linear,
         ) {
             eprintln!("error: {e}");
             return ExitCode::from(1);

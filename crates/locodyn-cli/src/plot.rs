@@ -53,16 +53,15 @@ fn register() {
     });
 }
 
-/// Draws the series into `path` (.png or .svg), 900 × 600 px, x optionally logarithmic.
+/// Draws the series into `path` (.png or .svg), 900 × 600 px, the legend at the lower right.
 pub fn line_chart(
     path: &Path,
     title: &str,
     x_label: &str,
     y_label: &str,
     series: &[Series],
-    log_x: bool,
+    scale: Scale,
 ) -> Result<(), String> {
-    let scale = if log_x { Scale::LogX } else { Scale::Linear };
     chart(
         path,
         title,
