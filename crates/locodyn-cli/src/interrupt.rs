@@ -2,6 +2,7 @@
 //! what it has computed (the outputs up to then are written); the second ends the program at
 //! once, as Ctrl-C does elsewhere.
 
+use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
@@ -31,6 +32,15 @@ pub fn install() {
 /// Whether Ctrl-C was pressed.
 pub fn requested() -> bool {
     REQUESTED.load(Ordering::SeqCst)
+}
+
+/// What a run's progress callback answers: stop once Ctrl-C was pressed.
+pub fn flow() -> ControlFlow<()> {
+    if requested() {
+        ControlFlow::Break(())
+    } else {
+        ControlFlow::Continue(())
+    }
 }
 
 /// The exit code of a program ended by Ctrl-C (128 + SIGINT, as shells report it).

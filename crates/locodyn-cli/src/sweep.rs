@@ -5,7 +5,6 @@
 
 use std::collections::BTreeMap;
 use std::fs;
-use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::mpsc;
@@ -132,14 +131,8 @@ fn number(x: f64) -> String {
 fn run_one(name: &str, text: &str, set: &[String]) -> Result<Vec<String>, String> {
     let (sc, _) =
         crate::load_text(name, text, set).map_err(|_| "the scenario has errors".to_string())?;
-    let r = sim::run_interruptible(&sc, &mut |_| {
-        if crate::interrupt::requested() {
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(())
-        }
-    })
-    .map_err(|e| e.to_string())?;
+    let r = sim::run_interruptible(&sc, &mut |_| crate::interrupt::flow())
+        .map_err(|e| e.to_string())?;
     let s = locodyn::summary::summary(&sc, &r);
     let num = |v: &serde_json::Value| v.as_f64().map_or(String::new(), number);
     let max_slip = s["max_slip_velocity_mps"]
