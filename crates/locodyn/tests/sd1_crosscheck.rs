@@ -8,83 +8,8 @@
 use locodyn::scenario;
 use locodyn::sim;
 
-const J: [f64; 5] = [240.0, 40.0, 40.0, 110.0, 110.0];
-const K: [f64; 4] = [5.0e6, 2.0e7, 5.0e6, 8.0e6];
-const C: [f64; 4] = [2.0e3, 5.0e2, 2.0e3, 2.0e2];
-const I_GEAR: f64 = 3.65;
-const M: f64 = 150_000.0;
-const F_RES: f64 = 52_000.0;
-const R: f64 = 0.625;
-const Q: f64 = 105_000.0;
-const A_SEMI: f64 = 6.0e-3;
-const G: f64 = 8.0e10;
-const C11: f64 = 4.12;
-
-fn mu0(t: f64) -> f64 {
-    if t < 2.0 {
-        0.40
-    } else if t < 2.05 {
-        0.40 - 0.15 * (t - 2.0) / 0.05
-    } else if t < 4.0 {
-        0.25
-    } else if t < 4.05 {
-        0.25 + 0.15 * (t - 4.0) / 0.05
-    } else {
-        0.40
-    }
-}
-
-/// The SD1 contact force of one wheel, as printed in the benchmark.
-fn force(w: f64, v: f64, mu_0: f64) -> f64 {
-    let s = w / v;
-    let mu = mu_0 * (0.6 * (-0.6 * w.abs()).exp() + 0.4);
-    let eps = G * std::f64::consts::PI * A_SEMI * A_SEMI * C11 * s.abs() / (4.0 * Q * mu);
-    s.signum()
-        * (2.0 * Q * mu / std::f64::consts::PI)
-        * (eps / (1.0 + eps * eps) + (0.4 * eps).atan())
-}
-
-/// The steady slip velocity at v0: the smaller root of 2 F = F_res, by bisection on the rising
-/// branch.
-fn steady_slip(v0: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0f64, 0.01f64);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if 2.0 * force(mid * v0, v0, 0.4) < F_RES {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi) * v0
-}
-
-/// State: φ1..φ5, ω1..ω5, x, v.
-fn rhs(t: f64, y: &[f64; 12], tm: f64, dy: &mut [f64; 12]) {
-    let (phi, om) = (&y[0..5], &y[5..10]);
-    let v = y[11];
-    let mm: Vec<f64> = (0..4)
-        .map(|k| K[k] * (phi[k] - phi[k + 1]) + C[k] * (om[k] - om[k + 1]))
-        .collect();
-    let f4 = force(om[3] * R - v, v, mu0(t));
-    let f5 = force(om[4] * R - v, v, mu0(t));
-    dy[..5].copy_from_slice(om);
-    dy[5] = (I_GEAR * tm - mm[0]) / J[0];
-    dy[6] = (mm[0] - mm[1]) / J[1];
-    dy[7] = (mm[1] - mm[2]) / J[2];
-    dy[8] = (mm[2] - mm[3] - R * f4) / J[3];
-    dy[9] = (mm[3] - R * f5) / J[4];
-    dy[10] = v;
-    dy[11] = (f4 + f5 - F_RES) / M;
-}
-
-#[derive(Clone, Copy, PartialEq, Debug)]
-enum St {
-    Normal,
-    Reduce,
-    Hold,
-    Rec(usize),
-}
+mod sd1_reference;
+use sd1_reference::{force, jacobian, rhs, steady_slip, Controller, N, R, TS};
 
 struct Metrics {
     final_speed: f64,
@@ -94,110 +19,23 @@ struct Metrics {
 }
 
 fn reference(rd: f64, controlled: bool, t_end: f64) -> Metrics {
-    let t_dem = R * F_RES / I_GEAR;
-    let v0 = 50.0 / 3.0;
-    let om0 = (v0 + steady_slip(v0)) / R;
-    let mut y = [0.0; 12];
-    let twists = [
-        R * F_RES / K[0],
-        R * F_RES / K[1],
-        R * F_RES / K[2],
-        R * F_RES / 2.0 / K[3],
-    ];
-    y[4] = 0.0;
-    y[3] = twists[3];
-    y[2] = y[3] + twists[2];
-    y[1] = y[2] + twists[1];
-    y[0] = y[1] + twists[0];
-    for k in 0..5 {
-        y[5 + k] = om0;
-    }
-    y[11] = v0;
-    let (ts, dt): (f64, f64) = (1e-3, 1e-5);
-    let sub = (ts / dt).round() as usize;
-    let (mut st, mut tcmd, mut tref, mut a, mut u_prev, mut n) =
-        (St::Normal, t_dem, t_dem, 0.0, None, 0u64);
-    let targets = [0.80, 0.95, 1.0];
-    let rates = [3000.0, 1500.0, 600.0];
-    let mut episodes = Vec::new();
-    let mut reduce_entries = 0;
+    let mut y = sd1_reference::initial_state();
+    let dt: f64 = 1e-5;
+    let sub = (TS / dt).round() as usize;
+    let mut controller = Controller::new(rd);
+    let mut tcmd = controller.torque_command_nm;
     let (mut sum_f, mut count_f) = (0.0, 0usize);
-    let steps = (t_end / ts).round() as usize;
+    let steps = (t_end / TS).round() as usize;
     for k in 0..=steps {
-        let t = k as f64 * ts;
-        let f_now = force(y[8] * R - y[11], y[11], mu0(t)) + force(y[9] * R - y[11], y[11], mu0(t));
+        let t = k as f64 * TS;
+        let mu = sd1_reference::mu0(t);
+        let f_now = force(y[8] * R - y[11], y[11], mu) + force(y[9] * R - y[11], y[11], mu);
         if (4.5 - 1e-9..=10.0 + 1e-9).contains(&t) {
             sum_f += f_now;
             count_f += 1;
         }
         if controlled {
-            let u = y[5] * R;
-            let up = u_prev.unwrap_or(u);
-            a += ts / (0.01 + ts) * ((u - up) / ts - a);
-            u_prev = Some(u);
-            let det = a > 0.5 || u - y[11] > 1.0;
-            let enter = |s: &mut St, to: St, tcmd: f64, tref: f64| {
-                // Enter a recovery stage, skipping the reached ones.
-                let mut to = to;
-                loop {
-                    match to {
-                        St::Rec(i) if tcmd >= targets[i] * tref => {
-                            to = if i < 2 { St::Rec(i + 1) } else { St::Normal };
-                        }
-                        _ => break,
-                    }
-                }
-                *s = to;
-            };
-            match st {
-                St::Normal => {
-                    if det {
-                        tref = tcmd;
-                        st = St::Reduce;
-                        episodes.push(t);
-                        reduce_entries += 1;
-                        tcmd = (tcmd - rd * ts).max(0.0);
-                    } else {
-                        tcmd = t_dem;
-                    }
-                }
-                St::Reduce => {
-                    if det {
-                        tcmd = (tcmd - rd * ts).max(0.0);
-                    } else {
-                        st = St::Hold;
-                        n = 1;
-                    }
-                }
-                St::Hold => {
-                    if det {
-                        st = St::Reduce;
-                        reduce_entries += 1;
-                        tcmd = (tcmd - rd * ts).max(0.0);
-                    } else {
-                        n += 1;
-                        if n >= 100 {
-                            enter(&mut st, St::Rec(0), tcmd, tref);
-                        }
-                    }
-                }
-                St::Rec(i) => {
-                    if det {
-                        st = St::Reduce;
-                        reduce_entries += 1;
-                        tcmd = (tcmd - rd * ts).max(0.0);
-                    } else {
-                        tcmd = (tcmd + rates[i] * ts).min(targets[i] * tref);
-                        if tcmd >= targets[i] * tref {
-                            let next = if i < 2 { St::Rec(i + 1) } else { St::Normal };
-                            enter(&mut st, next, tcmd, tref);
-                        }
-                    }
-                }
-            }
-            if st == St::Normal {
-                tcmd = t_dem;
-            }
+            tcmd = controller.sample(t, y[5] * R, y[11]);
         }
         if k == steps {
             break;
@@ -205,22 +43,22 @@ fn reference(rd: f64, controlled: bool, t_end: f64) -> Metrics {
         // RK4 over the sample with the held torque.
         for j in 0..sub {
             let tt = t + j as f64 * dt;
-            let (mut k1, mut k2, mut k3, mut k4) = ([0.0; 12], [0.0; 12], [0.0; 12], [0.0; 12]);
+            let (mut k1, mut k2, mut k3, mut k4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
             rhs(tt, &y, tcmd, &mut k1);
             let mut tmp = y;
-            for i in 0..12 {
+            for i in 0..N {
                 tmp[i] = y[i] + 0.5 * dt * k1[i];
             }
             rhs(tt + 0.5 * dt, &tmp, tcmd, &mut k2);
-            for i in 0..12 {
+            for i in 0..N {
                 tmp[i] = y[i] + 0.5 * dt * k2[i];
             }
             rhs(tt + 0.5 * dt, &tmp, tcmd, &mut k3);
-            for i in 0..12 {
+            for i in 0..N {
                 tmp[i] = y[i] + dt * k3[i];
             }
             rhs(tt + dt, &tmp, tcmd, &mut k4);
-            for i in 0..12 {
+            for i in 0..N {
                 y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
         }
@@ -228,8 +66,8 @@ fn reference(rd: f64, controlled: bool, t_end: f64) -> Metrics {
     Metrics {
         final_speed: y[11],
         mean_force: sum_f / count_f.max(1) as f64,
-        episodes,
-        reduce_entries,
+        episodes: controller.episodes,
+        reduce_entries: controller.reduce_entries,
     }
 }
 
@@ -369,32 +207,13 @@ fn sd1_with_fixed_steps_agrees() {
 #[test]
 fn sd1_modes_agree_with_a_hand_assembled_linearisation() {
     let v0 = 50.0 / 3.0;
-    let w0 = steady_slip(v0);
-    let h = 1e-7;
-    let dfdw = (force(w0 + h, v0, 0.4) - force(w0 - h, v0, 0.4)) / (2.0 * h);
-    let dfdv_at_w = (force(w0, v0 + h, 0.4) - force(w0, v0 - h, 0.4)) / (2.0 * h);
-    // F(w(ω, v), v) with w = ω r − v: ∂F/∂ω = r dF/dw, ∂F/∂v = −dF/dw + ∂F/∂v|_w.
-    let (fo, fv) = (R * dfdw, -dfdw + dfdv_at_w);
-    // States: φ1..φ5 (0..5), ω1..ω5 (5..10), v (10).
-    let mut a = nalgebra::DMatrix::<f64>::zeros(11, 11);
-    for k in 0..5 {
-        a[(k, 5 + k)] = 1.0;
-    }
-    for k in 0..4 {
-        // M_k = K (φk − φk+1) + C (ωk − ωk+1) acts −M_k on node k and +M_k on node k+1.
-        for (node, sign) in [(k, -1.0), (k + 1, 1.0)] {
-            a[(5 + node, k)] += sign * K[k] / J[node];
-            a[(5 + node, k + 1)] -= sign * K[k] / J[node];
-            a[(5 + node, 5 + k)] += sign * C[k] / J[node];
-            a[(5 + node, 5 + k + 1)] -= sign * C[k] / J[node];
-        }
-    }
-    for wheel in [3, 4] {
-        a[(5 + wheel, 5 + wheel)] -= R * fo / J[wheel];
-        a[(5 + wheel, 10)] -= R * fv / J[wheel];
-        a[(10, 5 + wheel)] += fo / M;
-        a[(10, 10)] += fv / M;
-    }
+    let mut y = [0.0; N];
+    y[5..10].fill((v0 + steady_slip(v0)) / R);
+    y[11] = v0;
+    let full = jacobian(0.0, &y, 1e-7);
+    // Without x (state 10), on which nothing depends: φ1..φ5, ω1..ω5, v.
+    let keep = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 11];
+    let a = nalgebra::DMatrix::<f64>::from_fn(11, 11, |i, j| full[keep[i]][keep[j]]);
     let mut want: Vec<(f64, f64)> = a
         .complex_eigenvalues()
         .iter()
