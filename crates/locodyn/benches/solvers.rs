@@ -166,13 +166,12 @@ mod by_hand {
         for k in 0..4 {
             damping += sd1::C[k] * (y[5 + k] - y[6 + k]).powi(2);
         }
-        let v = y[11];
-        let slips = [y[8] * sd1::R - v, y[9] * sd1::R - v];
+        let slips = out.slips_mps;
         [
             y[5] * sd1::I_GEAR * tm,
             damping,
             out.forces_n[0] * slips[0] + out.forces_n[1] * slips[1],
-            sd1::F_RES * v,
+            sd1::F_RES * y[11],
         ]
     }
 
@@ -186,8 +185,7 @@ mod by_hand {
         tm: f64,
         state: sd1::State,
     ) {
-        let v = y[11];
-        let slips = [y[8] * sd1::R - v, y[9] * sd1::R - v];
+        let (v, slips) = (y[11], out.slips_mps);
         let total = out.forces_n[0] + out.forces_n[1];
         let state = match state {
             sd1::State::Normal => 0.0,

@@ -62,9 +62,10 @@ pub fn steady_slip(v0: f64) -> f64 {
     0.5 * (lo + hi) * v0
 }
 
-/// What one evaluation of [`rhs`] gives beside the derivative: the wheels' forces and the
-/// couplings' torques, for the recording.
+/// What one evaluation of [`rhs`] gives beside the derivative: the wheels' slip velocities and
+/// forces and the couplings' torques, for the recording.
 pub struct Outputs {
+    pub slips_mps: [f64; 2],
     pub forces_n: [f64; 2],
     pub torques_nm: [f64; 4],
 }
@@ -77,8 +78,9 @@ pub fn rhs(t: f64, y: &[f64; N], tm: f64, dy: &mut [f64; N]) -> Outputs {
     for k in 0..4 {
         mm[k] = K[k] * (phi[k] - phi[k + 1]) + C[k] * (om[k] - om[k + 1]);
     }
-    let f4 = force(om[3] * R - v, v, mu0(t));
-    let f5 = force(om[4] * R - v, v, mu0(t));
+    let slips = [om[3] * R - v, om[4] * R - v];
+    let f4 = force(slips[0], v, mu0(t));
+    let f5 = force(slips[1], v, mu0(t));
     dy[..5].copy_from_slice(om);
     dy[5] = (I_GEAR * tm - mm[0]) / J[0];
     dy[6] = (mm[0] - mm[1]) / J[1];
@@ -88,6 +90,7 @@ pub fn rhs(t: f64, y: &[f64; N], tm: f64, dy: &mut [f64; N]) -> Outputs {
     dy[10] = v;
     dy[11] = (f4 + f5 - F_RES) / M;
     Outputs {
+        slips_mps: slips,
         forces_n: [f4, f5],
         torques_nm: mm,
     }
