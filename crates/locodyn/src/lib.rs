@@ -6,6 +6,7 @@
 //! [`summary::summary`] collects the figures a run reports (summary.json).
 
 pub mod analysis;
+pub mod codegen;
 pub mod contact;
 pub mod coupler;
 pub mod curving;

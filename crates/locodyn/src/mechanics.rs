@@ -341,9 +341,11 @@ pub struct Network {
 /// line, and the curving effects with the (lagged) traction force of the vehicle they read
 /// their tables at.
 #[derive(Clone, Copy)]
-pub struct WheelSite<'a> {
+pub struct WheelSite<'a, S> {
     pub t: f64,
-    pub x_m: f64,
+    /// The train's front position [m], read as a value by the lookups along the line
+    /// ([`WheelSite::x_m`]).
+    pub front_m: S,
     pub rail: &'a RailCondition,
     pub track: &'a Track,
     pub curving: Option<&'a Curving>,
@@ -352,6 +354,16 @@ pub struct WheelSite<'a> {
     /// The rail condition's factor when it is the same for every contact
     /// ([`RailCondition::is_uniform`]), taken once for all wheels.
     pub uniform_rail_factor: Option<f64>,
+}
+
+impl<S: Real> WheelSite<'_, S> {
+    /// The front position as a value, for the lookups along the line (a traced evaluation
+    /// sees this as a leak: it cannot follow the value into the tables).
+    #[inline]
+    #[track_caller]
+    pub fn x_m(&self) -> f64 {
+        self.front_m.re()
+    }
 }
 
 /// A wheel's contact at one instant.
@@ -430,11 +442,11 @@ impl Network {
 
     /// The rail-top irregularity under wheel k and its rate at train speed v.
     #[inline]
-    fn profile_under<S: Real>(&self, k: usize, v: S, site: WheelSite) -> (S, S) {
+    fn profile_under<S: Real>(&self, k: usize, v: S, site: WheelSite<S>) -> (S, S) {
         match &site.track.profile {
             Some(p) => {
                 let w = &self.wheels[k];
-                let (eta, slope) = p.eval(S::from(site.x_m - w.offset_m), w.side);
+                let (eta, slope) = p.eval(S::from(site.x_m() - w.offset_m), w.side);
                 (eta, slope * v)
             }
             None => (S::zero(), S::zero()),
@@ -502,12 +514,12 @@ impl Network {
     /// unbalance turns with the hollow shaft, which turns with the wheelset; the slip, a few per
     /// cent at most, is left out of the angle, so the frequency is v/(2π r)).
     #[inline]
-    fn static_load(&self, k: usize, site: WheelSite) -> f64 {
+    fn static_load<S: Real>(&self, k: usize, site: WheelSite<S>) -> f64 {
         let w = &self.wheels[k];
         if w.unbalance == 0.0 {
             return w.load_n;
         }
-        w.load_n * (1.0 + w.unbalance * ((site.x_m - w.offset_m) / w.radius_m).sin())
+        w.load_n * (1.0 + w.unbalance * ((site.x_m() - w.offset_m) / w.radius_m).sin())
     }
 
     /// The speed over ground of wheel k's axle [m/s]: its wheelset mass's, or the body's v.
@@ -527,7 +539,7 @@ impl Network {
         k: usize,
         y: &[S],
         v: S,
-        site: WheelSite,
+        site: WheelSite<S>,
         body_moment: S,
     ) -> S {
         let quasi_static = self.transferred_load(k, y, v, body_moment) + self.static_load(k, site);
@@ -593,7 +605,7 @@ impl Network {
         k: usize,
         y: &[S],
         v: S,
-        site: WheelSite,
+        site: WheelSite<S>,
         body_moment: S,
     ) -> WheelContact<S> {
         self.creep_force(k, y, v, site, self.wheel_load(k, y, v, site, body_moment))
@@ -632,7 +644,7 @@ impl Network {
         k: usize,
         y: &[S],
         v: S,
-        site: WheelSite,
+        site: WheelSite<S>,
         load_n: S,
     ) -> WheelContact<S> {
         let w = &self.wheels[k];
@@ -642,7 +654,7 @@ impl Network {
         let (factor, c) = match (site.curving, site.uniform_rail_factor) {
             (None, Some(factor)) => (factor, WheelCurving::NONE),
             _ => {
-                let xw = site.x_m - w.offset_m;
+                let xw = site.x_m() - w.offset_m;
                 let curve = site.track.curve_site(xw);
                 let place = self.contact_place(k, site.rail, curve.curvature);
                 let factor = site.rail.factor(site.t, xw, place, curve.curvature);
@@ -689,7 +701,7 @@ impl Network {
         &self,
         y: &[S],
         v: S,
-        site: WheelSite,
+        site: WheelSite<S>,
         body_moment: S,
         motor_torques_nm: &[f64],
         dy: &mut [S],

@@ -44,6 +44,42 @@ pub trait Real:
     fn zero() -> Self {
         Self::from(0.0)
     }
+    /// Whether `self cmp other` holds, for a branch: the models branch on values through
+    /// this (or [`Real::is_gt`] and its kin), so that a traced evaluation (`codegen`) records
+    /// the answer as a guard.
+    fn compare(self, cmp: Cmp, other: Self) -> bool {
+        cmp.holds(self.re(), other.re())
+    }
+    /// Whether self > other, for a branch (see [`Real::compare`]).
+    fn is_gt(self, other: Self) -> bool {
+        self.compare(Cmp::Gt, other)
+    }
+    /// Whether self ≥ other, for a branch (see [`Real::compare`]).
+    fn is_ge(self, other: Self) -> bool {
+        self.compare(Cmp::Ge, other)
+    }
+    /// Whether self < other, for a branch (see [`Real::compare`]).
+    fn is_lt(self, other: Self) -> bool {
+        self.compare(Cmp::Lt, other)
+    }
+    /// Whether self ≤ other, for a branch (see [`Real::compare`]).
+    fn is_le(self, other: Self) -> bool {
+        self.compare(Cmp::Le, other)
+    }
+    /// Whether self = other, for a branch (see [`Real::compare`]).
+    fn is_eq(self, other: Self) -> bool {
+        self.compare(Cmp::Eq, other)
+    }
+    /// `then` where `a cmp b` holds, else `otherwise` (with its derivative): a choice that a
+    /// traced evaluation keeps without a branch, for values that may fall either way from one
+    /// evaluation to the next.
+    fn select(cmp: Cmp, a: Self, b: Self, then: Self, otherwise: Self) -> Self {
+        if cmp.holds(a.re(), b.re()) {
+            then
+        } else {
+            otherwise
+        }
+    }
 }
 
 impl Real for f64 {
@@ -170,20 +206,36 @@ pub type DualDirections = DualSVec64<DIRECTIONS>;
 /// The larger of two values (the derivative of the one chosen).
 #[inline]
 pub fn max<S: Real>(a: S, b: S) -> S {
-    if a.re() >= b.re() {
-        a
-    } else {
-        b
-    }
+    S::select(Cmp::Ge, a, b, a, b)
 }
 
 /// The smaller of two values (the derivative of the one chosen).
 #[inline]
 pub fn min<S: Real>(a: S, b: S) -> S {
-    if a.re() <= b.re() {
-        a
-    } else {
-        b
+    S::select(Cmp::Le, a, b, a, b)
+}
+
+/// A comparison of two values, as a branch asks it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cmp {
+    Gt,
+    Ge,
+    Lt,
+    Le,
+    Eq,
+}
+
+impl Cmp {
+    /// The comparison in f64 (false whenever an operand is NaN).
+    #[inline]
+    pub fn holds(self, a: f64, b: f64) -> bool {
+        match self {
+            Cmp::Gt => a > b,
+            Cmp::Ge => a >= b,
+            Cmp::Lt => a < b,
+            Cmp::Le => a <= b,
+            Cmp::Eq => a == b,
+        }
     }
 }
 

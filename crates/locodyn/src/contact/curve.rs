@@ -11,7 +11,7 @@
 //! μ_mod(Δv) = k μ(c Δv) (c = 1.2 and 2 for its wheelsets 1 and 2).
 
 use crate::interp::MonotoneCubic;
-use crate::real::Real;
+use crate::real::{Cmp, Real};
 
 /// A friction-slip curve from points (Δv [m/s] ≥ 0, μ), interpolated monotonically.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,11 +74,7 @@ impl FrictionCurve {
     #[inline]
     pub fn mu<S: Real>(&self, slip_velocity: S) -> S {
         let m = self.table.eval(slip_velocity.abs() * self.stretch) * self.scale;
-        if slip_velocity.re() < 0.0 {
-            -m
-        } else {
-            m
-        }
+        S::select(Cmp::Lt, slip_velocity, S::zero(), -m, m)
     }
 
     /// The scale factor that makes the curve pass through a measured point: tractive force T

@@ -67,15 +67,17 @@ pub fn curve_points(
 /// Applies `f` to Polach's law with its patch at wheel load Q: with a Hertz geometry the
 /// semi-axes follow the load, a, b ∝ (Q/Q_ref)^(1/3); otherwise the law as it is (not copied).
 #[inline]
-fn at_load<R>(
+fn at_load<R, S: crate::real::Real>(
     model: &Polach,
     hertz: bool,
     reference_load_n: f64,
-    wheel_load_n: f64,
+    wheel_load_n: S,
     f: impl FnOnce(&Polach) -> R,
 ) -> R {
-    if hertz && wheel_load_n > 0.0 {
-        let r = (wheel_load_n / reference_load_n).cbrt();
+    // The semi-axes take the load as a value (the trace of a right-hand side sees this as a
+    // leak, and only with the Hertz geometry).
+    if hertz && wheel_load_n.re() > 0.0 {
+        let r = (wheel_load_n.re() / reference_load_n).cbrt();
         let mut m = *model;
         m.patch.a_m *= r;
         m.patch.b_m *= r;
@@ -138,10 +140,10 @@ impl ContactLaw {
                 model,
                 hertz.is_some(),
                 *reference_load_n,
-                wheel_load_n.re(),
+                wheel_load_n,
                 |m| m.rolling_direction(wheel_load_n, slip_x, slip_y, speed, mu_scale),
             ),
-            ContactLaw::Curve(c) if slip_y.re() == 0.0 => {
+            ContactLaw::Curve(c) if slip_y.is_eq(S::zero()) => {
                 (c.mu(slip_x) * mu_scale * wheel_load_n, S::zero())
             }
             ContactLaw::Curve(c) => {

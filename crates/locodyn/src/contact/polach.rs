@@ -15,7 +15,7 @@
 //! v_ref = |v| for |v| ≥ v_r and v_r/2 + v²/(2 v_r) below (C¹, exact above v_r) keeps s = w/v_ref
 //! bounded, so the force is bounded and continuous through v = 0 and a locomotive can start.
 
-use crate::real::Real;
+use crate::real::{Cmp, Real};
 
 /// The five parameters of Polach's 2005 model.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -88,11 +88,7 @@ pub struct Polach {
 #[inline]
 pub fn reference_speed<S: Real>(speed: S, v_r: f64) -> S {
     let v = speed.abs();
-    if v.re() >= v_r {
-        v
-    } else {
-        v * v / (2.0 * v_r) + 0.5 * v_r
-    }
+    S::select(Cmp::Ge, v, S::from(v_r), v, v * v / (2.0 * v_r) + 0.5 * v_r)
 }
 
 /// The argument of the maximum of a unimodal f on [lo, hi] by golden-section search, to 1e-12.
@@ -139,7 +135,7 @@ impl Polach {
         speed: S,
         mu_scale: f64,
     ) -> S {
-        if wheel_load_n.re() <= 0.0 {
+        if wheel_load_n.is_le(S::zero()) {
             return S::zero();
         }
         let v_ref = reference_speed(speed, self.regularisation_speed_mps);
@@ -150,11 +146,7 @@ impl Polach {
             * (p.shear_modulus_pa * std::f64::consts::PI * p.a_m * p.b_m * p.c11 / 4.0)
             / (v_ref * wheel_load_n * mu);
         let f = shape(eps, self.params.k_a, self.params.k_s) * wheel_load_n * mu;
-        if slip_velocity.re() < 0.0 {
-            -f
-        } else {
-            f
-        }
+        S::select(Cmp::Lt, slip_velocity, S::zero(), -f, f)
     }
 
     /// The creep forces in rolling direction and laterally \[N\] with a lateral slip velocity w_y
@@ -172,13 +164,13 @@ impl Polach {
         speed: S,
         mu_scale: f64,
     ) -> (S, S) {
-        if slip_y.re() == 0.0 {
+        if slip_y.is_eq(S::zero()) {
             return (
                 self.longitudinal(wheel_load_n, slip_x, speed, mu_scale),
                 S::zero(),
             );
         }
-        if wheel_load_n.re() <= 0.0 {
+        if wheel_load_n.is_le(S::zero()) {
             return (S::zero(), S::zero());
         }
         let v_ref = reference_speed(speed, self.regularisation_speed_mps);

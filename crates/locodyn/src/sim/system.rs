@@ -1057,10 +1057,10 @@ impl System {
     /// Where the wheels of vehicle `vehicle` run at time t with the train's front at x, at
     /// state y (the vehicle's lagged traction force for the curving tables, as a value).
     #[inline]
-    fn site<S: Real>(&self, t: f64, x: f64, vehicle: usize, y: &[S]) -> WheelSite<'_> {
+    fn site<S: Real>(&self, t: f64, front_m: S, vehicle: usize, y: &[S]) -> WheelSite<'_, S> {
         WheelSite {
             t,
-            x_m: x,
+            front_m,
             rail: &self.train.rail,
             track: &self.train.track,
             curving: self.curving.as_ref(),
@@ -1329,7 +1329,7 @@ impl System {
         let (mut wheel0, mut spring0) = (0, 0);
         for net in &self.networks {
             let iv = self.vehicle_speed_index(net.vehicle);
-            let site = self.site(t, self.vehicle_front(y, net.vehicle).re(), net.vehicle, y);
+            let site = self.site(t, self.vehicle_front(y, net.vehicle), net.vehicle, y);
             let moment = self.body_moment(net, y);
             let (nw, ns, nm) = (net.wheels.len(), net.springs.len(), net.motors.len());
             let seen = probe.as_deref_mut().map(|pr| NetworkProbe {
