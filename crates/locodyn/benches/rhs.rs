@@ -1,11 +1,13 @@
 //! One evaluation of the assembled right-hand side, in f64 (the integrators' stages) and with
 //! the dual number of the Jacobians, on SD1 (one drive of five inertias, two Polach contacts)
 //! and on seed 002's start on the smooth track (six drives, twelve contacts, 16 vehicles on
-//! 15 draft gears): what a step of the fixed-step methods is made of.
+//! 15 draft gears): what a step of the fixed-step methods is made of; and compiled
+//! (`codegen`) where the models can be traced.
 //!
 //! Run: `cargo bench -p locodyn --bench rhs`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use locodyn::codegen::CompiledRhs;
 use locodyn::scenario::{self, Scenario};
 use locodyn::sim::System;
 use num_dual::Dual64;
@@ -82,6 +84,17 @@ fn rhs(c: &mut Criterion) {
                 dd[1]
             })
         });
+        // The right-hand side compiled (codegen), where the models let it be traced.
+        if let Ok(compiled) = CompiledRhs::new(&system, 0.5, &y, &inputs) {
+            let mut p = vec![0.0; compiled.parameter_count()];
+            CompiledRhs::parameters(0.5, &inputs, &mut p);
+            g.bench_function(format!("{name}_compiled"), |b| {
+                b.iter(|| {
+                    assert!(compiled.eval(std::hint::black_box(&y), &p, &mut dy));
+                    dy[1]
+                })
+            });
+        }
     }
     g.finish();
 }

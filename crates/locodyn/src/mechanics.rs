@@ -342,7 +342,8 @@ pub struct Network {
 /// their tables at.
 #[derive(Clone, Copy)]
 pub struct WheelSite<'a, S> {
-    pub t: f64,
+    /// The time [s], in the scalar of the evaluation (a constant but for a traced one).
+    pub t: S,
     /// The train's front position [m], read as a value by the lookups along the line
     /// ([`WheelSite::x_m`]).
     pub front_m: S,
@@ -353,7 +354,7 @@ pub struct WheelSite<'a, S> {
     pub g: f64,
     /// The rail condition's factor when it is the same for every contact
     /// ([`RailCondition::is_uniform`]), taken once for all wheels.
-    pub uniform_rail_factor: Option<f64>,
+    pub uniform_rail_factor: Option<S>,
 }
 
 impl<S: Real> WheelSite<'_, S> {
@@ -556,12 +557,12 @@ impl Network {
     /// The outputs of motor j at state y, the derivatives of its own states written to `dx`
     /// (of the motor's state count).
     #[inline]
-    pub fn motor_output<S: Real>(
+    pub fn motor_output<S: Real + From<T>, T: Copy>(
         &self,
         j: usize,
-        t: f64,
+        t: S,
         y: &[S],
-        motor_torques_nm: &[f64],
+        motor_torques_nm: &[T],
         dx: &mut [S],
     ) -> MotorOutput<S> {
         let pm = &self.motors[j];
@@ -577,7 +578,7 @@ impl Network {
             t,
             &y[pm.state0..pm.state0 + n],
             omega_m,
-            motor_torques_nm[self.motor0 + j],
+            S::from(motor_torques_nm[self.motor0 + j]),
             u_dc,
             dx,
         )
@@ -657,7 +658,7 @@ impl Network {
                 let xw = site.x_m() - w.offset_m;
                 let curve = site.track.curve_site(xw);
                 let place = self.contact_place(k, site.rail, curve.curvature);
-                let factor = site.rail.factor(site.t, xw, place, curve.curvature);
+                let factor = S::from(site.rail.factor(site.t.re(), xw, place, curve.curvature));
                 let c = match site.curving {
                     Some(cv) => cv.wheel(
                         w.axle,
@@ -697,13 +698,13 @@ impl Network {
     /// Allocates nothing: the node and mass accumulators are their slots of dy.
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    pub fn rhs<S: Real>(
+    pub fn rhs<S: Real + From<T>, T: Copy>(
         &self,
         y: &[S],
         v: S,
         site: WheelSite<S>,
         body_moment: S,
-        motor_torques_nm: &[f64],
+        motor_torques_nm: &[T],
         dy: &mut [S],
         mut probe: Option<NetworkProbe<'_, S>>,
     ) -> NetworkPowers<S> {

@@ -80,6 +80,21 @@ pub trait Real:
             otherwise
         }
     }
+    /// [`Real::select`] of values computed only when chosen: a branch for f64 and the duals,
+    /// both computed and chosen between for a traced evaluation.
+    fn select_with(
+        cmp: Cmp,
+        a: Self,
+        b: Self,
+        then: impl FnOnce() -> Self,
+        otherwise: impl FnOnce() -> Self,
+    ) -> Self {
+        if cmp.holds(a.re(), b.re()) {
+            then()
+        } else {
+            otherwise()
+        }
+    }
 }
 
 impl Real for f64 {

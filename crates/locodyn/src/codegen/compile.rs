@@ -21,21 +21,23 @@ fn failed(e: impl std::fmt::Display) -> CompileError {
     CompileError(e.to_string())
 }
 
-type Entry = unsafe extern "C" fn(*const f64, *mut f64) -> u8;
+type Entry = unsafe extern "C" fn(*const f64, *const f64, *mut f64) -> u8;
 
 /// A tape compiled to machine code.
 pub struct Compiled {
     /// Owns the code `entry` points into: freed when `self` is dropped, never before.
     module: Option<JITModule>,
     entry: Entry,
-    inputs: usize,
+    states: usize,
+    parameters: usize,
     outputs: usize,
 }
 
 impl std::fmt::Debug for Compiled {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Compiled")
-            .field("inputs", &self.inputs)
+            .field("states", &self.states)
+            .field("parameters", &self.parameters)
             .field("outputs", &self.outputs)
             .finish()
     }
@@ -52,25 +54,25 @@ impl Drop for Compiled {
 }
 
 impl Compiled {
-    /// Evaluates the tape at `inputs` into `outputs`; false when a guard fails, that is when
-    /// the point would have taken another branch than the traced one (the outputs are then
-    /// not those of the function).
+    /// Evaluates the tape at (`states`, `parameters`) into `outputs`; false when a guard
+    /// fails, that is when the point would have taken another branch than the traced one
+    /// (the outputs are then not those of the function).
     ///
     /// # Panics
     /// When the slices are not as long as the tape's inputs and outputs.
     #[inline]
-    pub fn eval(&self, inputs: &[f64], outputs: &mut [f64]) -> bool {
-        assert!(inputs.len() == self.inputs && outputs.len() == self.outputs);
-        // SAFETY: the code was generated from a tape of `self.inputs` inputs and
-        // `self.outputs` outputs: it reads inputs[0..self.inputs] and writes
-        // outputs[0..self.outputs] only, both checked above, calls only the functions of
-        // `ELEMENTARY` and keeps no pointer. The module that owns the code lives in `self`.
-        unsafe { (self.entry)(inputs.as_ptr(), outputs.as_mut_ptr()) != 0 }
-    }
-
-    /// The number of inputs.
-    pub fn inputs(&self) -> usize {
-        self.inputs
+    pub fn eval(&self, states: &[f64], parameters: &[f64], outputs: &mut [f64]) -> bool {
+        assert!(
+            states.len() == self.states
+                && parameters.len() == self.parameters
+                && outputs.len() == self.outputs
+        );
+        // SAFETY: the code was generated from a tape of these numbers of states, parameters
+        // and outputs: it reads states[..self.states] and parameters[..self.parameters] and
+        // writes outputs[..self.outputs] only, all checked above, calls only the functions
+        // of `ELEMENTARY` and `ld_powi` and keeps no pointer. The module that owns the code
+        // lives in `self`.
+        unsafe { (self.entry)(states.as_ptr(), parameters.as_ptr(), outputs.as_mut_ptr()) != 0 }
     }
 }
 
@@ -156,8 +158,9 @@ pub fn compile(tape: &Tape) -> Result<Compiled, CompileError> {
         .map_err(failed)?;
 
     let mut ctx = module.make_context();
-    ctx.func.signature.params.push(AbiParam::new(pointer));
-    ctx.func.signature.params.push(AbiParam::new(pointer));
+    for _ in 0..3 {
+        ctx.func.signature.params.push(AbiParam::new(pointer));
+    }
     ctx.func.signature.returns.push(AbiParam::new(types::I8));
     let entry_id = module
         .declare_function("rhs", Linkage::Export, &ctx.func.signature)
@@ -169,7 +172,9 @@ pub fn compile(tape: &Tape) -> Result<Compiled, CompileError> {
         let block = b.create_block();
         b.append_block_params_for_function_params(block);
         b.switch_to_block(block);
-        let (input, output) = (b.block_params(block)[0], b.block_params(block)[1]);
+        let params = b.block_params(block);
+        let (states, parameters, output) = (params[0], params[1], params[2]);
+        let split = tape.states as u32;
         let refs: Vec<_> = imported
             .iter()
             .map(|&id| module.declare_func_in_func(id, b.func))
@@ -183,7 +188,10 @@ pub fn compile(tape: &Tape) -> Result<Compiled, CompileError> {
         };
         for op in &tape.ops {
             let v = match *op {
-                Op::Input(k) => b.ins().load(types::F64, flags, input, 8 * k as i32),
+                Op::Input(k) if k < split => b.ins().load(types::F64, flags, states, 8 * k as i32),
+                Op::Input(k) => b
+                    .ins()
+                    .load(types::F64, flags, parameters, 8 * (k - split) as i32),
                 Op::Add(x, y) => {
                     let (x, y) = (value(&mut b, &nodes, x), value(&mut b, &nodes, y));
                     b.ins().fadd(x, y)
@@ -277,7 +285,8 @@ pub fn compile(tape: &Tape) -> Result<Compiled, CompileError> {
     Ok(Compiled {
         module: Some(module),
         entry,
-        inputs: tape.inputs,
+        states: tape.states,
+        parameters: tape.parameters,
         outputs: tape.outputs.len(),
     })
 }

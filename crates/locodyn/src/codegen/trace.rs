@@ -84,10 +84,13 @@ pub struct Guard {
     pub holds: bool,
 }
 
-/// A traced function: its operations, the guards of its branches and its outputs.
+/// A traced function: its operations, the guards of its branches and its outputs. Its inputs
+/// are two lists (the states and the parameters of a right-hand side); input k < `states` is
+/// state k, input `states` + j parameter j.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tape {
-    pub inputs: usize,
+    pub states: usize,
+    pub parameters: usize,
     pub ops: Vec<Op>,
     pub guards: Vec<Guard>,
     pub outputs: Vec<Operand>,
@@ -123,22 +126,25 @@ fn record<T>(f: impl FnOnce(&mut Recording) -> T) -> T {
     })
 }
 
-/// Traces `f` at the point `inputs`: `f` gets the inputs as traced values and writes
-/// `outputs` traced values.
+/// Traces `f` at the point (`states`, `parameters`): `f` gets them as traced values and
+/// writes `outputs` traced values.
 pub fn trace(
-    inputs: &[f64],
+    states: &[f64],
+    parameters: &[f64],
     outputs: usize,
-    f: impl FnOnce(&[Traced], &mut [Traced]),
+    f: impl FnOnce(&[Traced], &[Traced], &mut [Traced]),
 ) -> Result<Tape, TraceError> {
     let previous = RECORDING.with(|r| r.borrow_mut().replace(Recording::default()));
     assert!(previous.is_none(), "trace() is not reentrant");
-    let xs: Vec<Traced> = inputs
+    let xs: Vec<Traced> = states
         .iter()
+        .chain(parameters)
         .enumerate()
         .map(|(k, &value)| Traced::push(value, Op::Input(k as u32)))
         .collect();
     let mut ys = vec![Traced::from(0.0); outputs];
-    f(&xs, &mut ys);
+    let (x, p) = xs.split_at(states.len());
+    f(x, p, &mut ys);
     let recording = RECORDING
         .with(|r| r.borrow_mut().take())
         .expect("recording in place");
@@ -147,7 +153,8 @@ pub fn trace(
         return Err(TraceError::Leak(places.join(", ")));
     }
     Ok(Tape {
-        inputs: inputs.len(),
+        states: states.len(),
+        parameters: parameters.len(),
         ops: recording.ops,
         guards: recording.guards,
         outputs: ys.iter().map(|y| y.operand()).collect(),
@@ -355,5 +362,14 @@ impl Real for Traced {
     }
     fn select(cmp: Cmp, a: Self, b: Self, then: Self, otherwise: Self) -> Self {
         Traced::choose(cmp, a, b, then, otherwise)
+    }
+    fn select_with(
+        cmp: Cmp,
+        a: Self,
+        b: Self,
+        then: impl FnOnce() -> Self,
+        otherwise: impl FnOnce() -> Self,
+    ) -> Self {
+        Traced::choose(cmp, a, b, then(), otherwise())
     }
 }

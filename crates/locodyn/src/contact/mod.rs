@@ -106,12 +106,12 @@ impl ContactLaw {
     /// scaled by `mu_scale` (the rail condition): [`ContactLaw::rolling_direction`] without
     /// lateral slip.
     #[inline]
-    pub fn longitudinal<S: crate::real::Real>(
+    pub fn longitudinal<S: crate::real::Real + std::ops::Mul<M, Output = S>, M: Copy>(
         &self,
         wheel_load_n: S,
         slip_velocity: S,
         speed: S,
-        mu_scale: f64,
+        mu_scale: M,
     ) -> S {
         self.rolling_direction(wheel_load_n, slip_velocity, S::zero(), speed, mu_scale)
             .0
@@ -123,13 +123,13 @@ impl ContactLaw {
     /// μ(|w|) N w_y/|w|, for Polach [`Polach::rolling_direction`]. At w_y = 0 exactly
     /// (μ(w_x) N, 0) (eq. 1) and Polach's longitudinal force.
     #[inline]
-    pub fn rolling_direction<S: crate::real::Real>(
+    pub fn rolling_direction<S: crate::real::Real + std::ops::Mul<M, Output = S>, M: Copy>(
         &self,
         wheel_load_n: S,
         slip_x: S,
         slip_y: S,
         speed: S,
-        mu_scale: f64,
+        mu_scale: M,
     ) -> (S, S) {
         match self {
             ContactLaw::Polach {

@@ -15,6 +15,8 @@
 //! v_ref = |v| for |v| ≥ v_r and v_r/2 + v²/(2 v_r) below (C¹, exact above v_r) keeps s = w/v_ref
 //! bounded, so the force is bounded and continuous through v = 0 and a locomotive can start.
 
+use std::ops::Mul;
+
 use crate::real::{Cmp, Real};
 
 /// The five parameters of Polach's 2005 model.
@@ -128,12 +130,12 @@ impl Polach {
     /// Longitudinal creep force \[N\] at wheel load Q \[N\], slip velocity w = ω r − v [m/s] and
     /// speed v [m/s]; `mu_scale` multiplies μ0 (rail condition). Positive with w.
     #[inline]
-    pub fn longitudinal<S: Real>(
+    pub fn longitudinal<S: Real + Mul<M, Output = S>, M: Copy>(
         &self,
         wheel_load_n: S,
         slip_velocity: S,
         speed: S,
-        mu_scale: f64,
+        mu_scale: M,
     ) -> S {
         if wheel_load_n.is_le(S::zero()) {
             return S::zero();
@@ -156,13 +158,13 @@ impl Polach {
     /// and F s_y/s_c (reference §1.1-1.2, [`Polach::combined`] without spin). Exactly
     /// ([`Polach::longitudinal`], 0) at w_y = 0.
     #[inline]
-    pub fn rolling_direction<S: Real>(
+    pub fn rolling_direction<S: Real + Mul<M, Output = S>, M: Copy>(
         &self,
         wheel_load_n: S,
         slip_x: S,
         slip_y: S,
         speed: S,
-        mu_scale: f64,
+        mu_scale: M,
     ) -> (S, S) {
         if slip_y.is_eq(S::zero()) {
             return (

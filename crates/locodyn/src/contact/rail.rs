@@ -15,6 +15,8 @@
 //! level; the contact laws multiply their μ0 (Polach, tabulated curves) or μ(V) (empirical
 //! laws) by it.
 
+use crate::real::{Cmp, Real};
+
 /// A named rail condition and its friction relative to dry rail.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NamedCondition {
@@ -77,17 +79,30 @@ impl Stretch {
 
     /// 1 outside, `factor` inside, linear over [from, from + ramp] and [to, to + ramp].
     #[inline]
-    pub fn level(&self, s: f64) -> f64 {
+    pub fn level<S: Real>(&self, s: S) -> S {
         let f = self.factor;
-        if s <= self.from || s >= self.to + self.ramp {
-            1.0
-        } else if s < self.from + self.ramp {
-            1.0 + (f - 1.0) * (s - self.from) / self.ramp
-        } else if s <= self.to {
-            f
-        } else {
-            f + (1.0 - f) * (s - self.to) / self.ramp
-        }
+        let one = || S::from(1.0);
+        // Each piece is the f64 expression (f − 1)(s − from)/ramp + 1 and so on, in the same
+        // order of operations, so that a traced evaluation rounds as the f64 one does.
+        S::select_with(Cmp::Le, s, S::from(self.from), one, || {
+            S::select_with(Cmp::Ge, s, S::from(self.to + self.ramp), one, || {
+                S::select_with(
+                    Cmp::Lt,
+                    s,
+                    S::from(self.from + self.ramp),
+                    || (s - self.from) * (f - 1.0) / self.ramp + 1.0,
+                    || {
+                        S::select_with(
+                            Cmp::Le,
+                            s,
+                            S::from(self.to),
+                            || S::from(f),
+                            || (s - self.to) * (1.0 - f) / self.ramp + f,
+                        )
+                    },
+                )
+            })
+        })
     }
 
     fn kinks(&self) -> [f64; 4] {
@@ -189,18 +204,17 @@ impl RailCondition {
     /// The factor at time t of a uniform condition ([`RailCondition::is_uniform`]): the
     /// product of its windows' levels.
     #[inline]
-    pub fn time_factor(&self, t: f64) -> f64 {
+    pub fn time_factor<S: Real>(&self, t: S) -> S {
         self.window_levels(t, |_| true)
     }
 
     /// The product of the levels at time t of the windows that `acts` selects.
     #[inline]
-    fn window_levels(&self, t: f64, acts: impl Fn(&Stretch) -> bool) -> f64 {
+    fn window_levels<S: Real>(&self, t: S, acts: impl Fn(&Stretch) -> bool) -> S {
         self.windows
             .iter()
             .filter(|w| acts(w))
-            .map(|w| w.level(t))
-            .product()
+            .fold(S::from(1.0), |product, w| product * w.level(t))
     }
 
     /// The factor on the nominal friction at time t for a contact at position x on track of

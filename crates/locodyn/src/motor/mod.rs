@@ -218,16 +218,16 @@ impl MotorModel {
     #[inline]
     pub fn evaluate<S: Real>(
         &self,
-        t: f64,
+        t: S,
         x: &[S],
         omega_m: S,
-        command_nm: f64,
+        command_nm: S,
         dc_voltage_v: S,
         dx: &mut [S],
     ) -> MotorOutput<S> {
         match self {
             MotorModel::Ideal => {
-                let torque = S::from(command_nm);
+                let torque = command_nm;
                 MotorOutput {
                     torque_nm: torque,
                     input_w: torque * omega_m,
@@ -257,8 +257,8 @@ impl MotorModel {
                 InductionControl::VoltsPerHertz(vf) => {
                     let m = &d.machine;
                     let u_max = dc_voltage_v * d.inverter.modulation.factor();
-                    let u = min(S::from(vf.voltage(t)), u_max);
-                    let w = 2.0 * PI * vf.frequency(t);
+                    let u = min(S::from(vf.voltage(t.re())), u_max);
+                    let w = 2.0 * PI * vf.frequency(t.re());
                     let psi_s = [x[0], x[1]];
                     let psi_r = [x[2], x[3]];
                     let (ds, dr) = m.flux_derivatives(
@@ -284,7 +284,7 @@ impl MotorModel {
                     }
                 }
                 InductionControl::FieldOriented(fo) => {
-                    field_oriented(d, fo, x, omega_m, command_nm, dc_voltage_v, dx)
+                    field_oriented(d, fo, x, omega_m, command_nm.re(), dc_voltage_v, dx)
                 }
             },
         }

@@ -60,9 +60,9 @@ pub struct TorqueSource {
 impl TorqueSource {
     /// dT/dt at torque state T, shaft speed ω and command.
     #[inline]
-    pub fn torque_rate<S: Real>(&self, torque: S, omega: S, command_nm: f64) -> S {
+    pub fn torque_rate<S: Real>(&self, torque: S, omega: S, command_nm: S) -> S {
         let limit = self.envelope.limit(omega);
-        let target = max(min(S::from(command_nm), limit), -limit);
+        let target = max(min(command_nm, limit), -limit);
         let rate = (target - torque) / self.response_time_s;
         if self.rate_limit_nmps.is_finite() {
             max(

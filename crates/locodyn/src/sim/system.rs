@@ -147,18 +147,19 @@ struct Probe<S> {
     forces: TrainForces<S>,
 }
 
-/// Held inputs from the discrete controllers (zero-order hold between samples).
+/// Held inputs from the discrete controllers (zero-order hold between samples), as values
+/// (`T = f64`) or as the inputs of a traced right-hand side (`codegen`).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Inputs {
+pub struct Inputs<T = f64> {
     /// Upper limit of the throttle set by the controllers (1 without a controller).
-    pub throttle_limit: f64,
+    pub throttle_limit: T,
     /// Torque command of every drive motor, in the order of the drives and their motors [N m].
-    pub motor_torque_nm: Vec<f64>,
+    pub motor_torque_nm: Vec<T>,
     /// An external force on the lead vehicle \[N\], forward positive: zero in a run; the load
     /// that holds a drive at an operating point it could not keep by itself (the modal
     /// analysis at a chosen traction or slip, as on a roller rig). Its work counts as traction
     /// work in the ledger.
-    pub load_force_n: f64,
+    pub load_force_n: T,
 }
 
 #[derive(Clone, Debug)]
@@ -1057,16 +1058,24 @@ impl System {
     /// Where the wheels of vehicle `vehicle` run at time t with the train's front at x, at
     /// state y (the vehicle's lagged traction force for the curving tables, as a value).
     #[inline]
-    fn site<S: Real>(&self, t: f64, front_m: S, vehicle: usize, y: &[S]) -> WheelSite<'_, S> {
+    fn site<S: Real + From<T>, T: Real>(
+        &self,
+        t: T,
+        front_m: S,
+        vehicle: usize,
+        y: &[S],
+    ) -> WheelSite<'_, S> {
         WheelSite {
-            t,
+            t: S::from(t),
             front_m,
             rail: &self.train.rail,
             track: &self.train.track,
             curving: self.curving.as_ref(),
             traction_force_n: self.curving_force_state(vehicle).map_or(0.0, |i| y[i].re()),
             g: self.g,
-            uniform_rail_factor: self.uniform_rail.then(|| self.train.rail.time_factor(t)),
+            uniform_rail_factor: self
+                .uniform_rail
+                .then(|| S::from(self.train.rail.time_factor(t))),
         }
     }
 
@@ -1111,10 +1120,12 @@ impl System {
     /// Throttle command at t: the driver's schedule, capped by the controllers.
     #[inline]
     pub fn throttle(&self, t: f64, inputs: &Inputs) -> f64 {
-        self.throttle
-            .value(t)
-            .min(inputs.throttle_limit)
-            .clamp(0.0, 1.0)
+        self.throttle_at(t, inputs.throttle_limit)
+    }
+
+    /// [`System::throttle`] with the throttle limit `limit`.
+    fn throttle_at(&self, t: f64, limit: f64) -> f64 {
+        self.throttle.value(t).min(limit).clamp(0.0, 1.0)
     }
 
     /// The force of traction unit `slot` at throttle u; writes its lag's derivative when `dy`
@@ -1287,21 +1298,33 @@ impl System {
         self.rhs_and_probe(t, y, inputs, dy, None);
     }
 
+    /// [`System::rhs`] with time and the inputs in a scalar of their own: the traced
+    /// right-hand side (`codegen`) takes them as inputs of its tape.
+    pub fn rhs_with_inputs<S: Real + From<T>, T: Real>(
+        &self,
+        t: T,
+        y: &[S],
+        inputs: &Inputs<T>,
+        dy: &mut [S],
+    ) {
+        self.rhs_and_probe(t, y, inputs, dy, None);
+    }
+
     /// [`System::rhs`], with `probe` also what the signals take from the evaluation.
     #[inline]
-    fn rhs_and_probe<S: Real>(
+    fn rhs_and_probe<S: Real + From<T>, T: Real>(
         &self,
-        t: f64,
+        t: T,
         y: &[S],
-        inputs: &Inputs,
+        inputs: &Inputs<T>,
         dy: &mut [S],
         mut probe: Option<&mut Probe<S>>,
     ) {
-        let u = self.throttle(t, inputs);
         let zero = S::zero();
         let nv = self.train.vehicles.len();
         // The lead vehicle's force accumulator starts with the held load (zero in a run).
-        dy[V] = S::from(inputs.load_force_n);
+        let load_force = S::from(inputs.load_force_n);
+        dy[V] = load_force;
         if let Some(c) = &self.chain {
             dy[c.speed0..c.speed0 + nv - 1].fill(zero);
         }
@@ -1314,10 +1337,15 @@ impl System {
         for &(_, i) in &self.curving_force {
             dy[i] = zero;
         }
-        let mut unit_work = y[V] * inputs.load_force_n;
+        let mut unit_work = y[V] * load_force;
         let mut unit_traction = zero;
+        // The throttle and the traction units take time and the throttle limit as values.
+        let u = match self.traction.is_empty() {
+            true => 0.0,
+            false => self.throttle_at(t.re(), inputs.throttle_limit.re()),
+        };
         for slot in &self.traction {
-            let f = self.unit_force(slot, t, y, u, Some(dy));
+            let f = self.unit_force(slot, t.re(), y, u, Some(dy));
             let iv = self.vehicle_speed_index(slot.vehicle);
             dy[iv] += f;
             unit_work += f * y[iv];
