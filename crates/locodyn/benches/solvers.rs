@@ -82,7 +82,8 @@ fn solvers(c: &mut Criterion) {
 /// recording costs: ros2_low_damping again with only `v_mps` recorded (the other 34 columns'
 /// storage) and with all signals every 10 ms (their evaluation as well). The time of a batch is
 /// that of its fastest run: the loop's own cost, without the neighbours' share of the machine.
-/// The same loop written out by hand for SD1 alone ([`by_hand`]) bounds what code generated for
+/// The stages' right-hand sides are compiled (`solver.compiled`, the default); the
+/// `_general_rhs` cases evaluate the general one instead. The same loop written out by hand for SD1 alone ([`by_hand`]) bounds what code generated for
 /// the step could give.
 fn sd1_loop(c: &mut Criterion) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../benchmarks/sd1.toml");
@@ -91,7 +92,13 @@ fn sd1_loop(c: &mut Criterion) {
     group.sample_size(20);
     let cases = [
         ("rk4_1ms", "rk4", None),
+        ("rk4_1ms_general_rhs", "rk4", Some("solver.compiled=false")),
         ("ros2_low_damping_1ms", "ros2_low_damping", None),
+        (
+            "ros2_low_damping_1ms_general_rhs",
+            "ros2_low_damping",
+            Some("solver.compiled=false"),
+        ),
         (
             "ros2_low_damping_1ms_recording_v_only",
             "ros2_low_damping",

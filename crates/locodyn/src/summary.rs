@@ -70,10 +70,12 @@ pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
         "steps": r.stats.steps,
         "rejected_steps": r.stats.rejected_steps,
         "rhs_evaluations": r.stats.rhs_evaluations,
+        "compiled_rhs_evaluations": r.stats.compiled_evaluations,
         "jacobian_vector_products": r.stats.jacobian_vector_products,
         "linear_solver_setups": r.stats.linear_solver_setups,
         "solver_restarts": r.stats.restarts,
         "wall_time_s": r.wall_time_s,
+        "codegen_time_s": r.codegen_time_s,
         "real_time_factor": real_time_factor,
         "solver": {
             "method": sc.solver.method.name(),

@@ -145,3 +145,56 @@ fn a_model_that_leaks_is_refused() {
         "{err}"
     );
 }
+
+fn run(file: &str, set: &[&str]) -> locodyn::sim::RunResult {
+    let path = format!("{}/../../{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let o = set
+        .iter()
+        .map(|s| locodyn::scenario::Override::parse(s).unwrap())
+        .collect();
+    let (sc, _) = locodyn::scenario::load(&path, &text, o).unwrap();
+    locodyn::sim::run(&sc, &mut |_| {}).unwrap()
+}
+
+/// SD1 with its controller, by both fixed-step methods: the run with the compiled
+/// right-hand side is the run without it, every recorded value to the bit, the same
+/// controller transitions, and the compiled code did every evaluation of the steps' stages.
+#[test]
+fn sd1_runs_the_same_to_the_bit_with_the_compiled_right_hand_side() {
+    for method in ["rk4", "ros2_low_damping"] {
+        let m = format!("solver.method = \"{method}\"");
+        let compiled = run("benchmarks/sd1.toml", &[&m]);
+        let general = run("benchmarks/sd1.toml", &[&m, "solver.compiled = false"]);
+        assert_eq!(general.stats.compiled_evaluations, 0);
+        // rk4: three stages a step by the compiled code, the first from the recording's
+        // evaluation; ros2: one.
+        let stages = if method == "rk4" { 3 } else { 1 };
+        assert!(
+            compiled.stats.compiled_evaluations >= stages * compiled.stats.steps as u64,
+            "{method}: {} compiled evaluations in {} steps",
+            compiled.stats.compiled_evaluations,
+            compiled.stats.steps
+        );
+        assert_eq!(compiled.transitions, general.transitions, "{method}");
+        assert!(
+            compiled.transitions.len() > 10,
+            "{method}: the controller acts"
+        );
+        assert_eq!(compiled.series.len(), general.series.len());
+        for i in 0..compiled.series.names.len() {
+            let (a, b) = (compiled.series.column_at(i), general.series.column_at(i));
+            for (k, (x, y)) in a.iter().zip(b).enumerate() {
+                assert_eq!(
+                    x.to_bits(),
+                    y.to_bits(),
+                    "{method}: {} at sample {k}: {x} against {y}",
+                    compiled.series.names[i]
+                );
+            }
+        }
+        for (x, y) in compiled.final_state.iter().zip(&general.final_state) {
+            assert_eq!(x.to_bits(), y.to_bits(), "{method}: final state");
+        }
+    }
+}

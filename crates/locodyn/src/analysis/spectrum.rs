@@ -100,7 +100,7 @@ pub fn amplitude_spectrum(
         .iter()
         .enumerate()
         .map(|(k, c)| {
-            let single = if k == 0 || (len % 2 == 0 && k == len / 2) {
+            let single = if k == 0 || (len.is_multiple_of(2) && k == len / 2) {
                 1.0
             } else {
                 2.0

@@ -2697,10 +2697,19 @@ fn lower_solver(l: &mut Lower, raw: &RawSolver) -> Option<SolverSettings> {
         false,
     );
     if let (Some(q), Some(m)) = (&raw.step, method) {
-        if m != SolverMethod::Rk4 && m.rosenbrock_gamma().is_none() {
+        if !m.is_fixed_step() {
             l.err(
                 q.0.span(),
                 "solver.step is the fixed step of method = \"rk4\", \"ros2\" or \"ros2_low_damping\"; the adaptive methods choose their own",
+                None,
+            );
+        }
+    }
+    if let (Some(c), Some(m)) = (&raw.compiled, method) {
+        if !m.is_fixed_step() {
+            l.err(
+                c.span(),
+                "solver.compiled belongs to the fixed-step methods \"rk4\", \"ros2\" and \"ros2_low_damping\"",
                 None,
             );
         }
@@ -2754,6 +2763,7 @@ fn lower_solver(l: &mut Lower, raw: &RawSolver) -> Option<SolverSettings> {
         initial_step_s: h0?,
         fixed_step_s: step?,
         jacobian_interval_s: jacobian_interval?,
+        compiled: raw.compiled.as_ref().map_or(d.compiled, |c| *c.get()),
         max_steps: max_steps?,
         initialisation: init?,
     })

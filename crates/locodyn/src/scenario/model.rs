@@ -263,6 +263,11 @@ impl SolverMethod {
         }
     }
 
+    /// Whether the method takes fixed steps (rk4 and the Rosenbrock methods).
+    pub fn is_fixed_step(self) -> bool {
+        self == SolverMethod::Rk4 || self.rosenbrock_gamma().is_some()
+    }
+
     /// γ of the Rosenbrock-W methods, one of the two roots of γ² − 2γ + ½ = 0 that make the
     /// two-stage method of order 2 L-stable (Verwer et al. 1999, who chose 1 + 1/√2 for
     /// positive stages); None for the others.
@@ -295,6 +300,9 @@ pub struct SolverSettings {
     pub fixed_step_s: f64,
     /// How long the fixed-step Rosenbrock method keeps a Jacobian \[s\].
     pub jacobian_interval_s: f64,
+    /// Whether the fixed-step methods use the compiled right-hand side (`codegen`) where the
+    /// models can be traced.
+    pub compiled: bool,
     pub max_steps: usize,
     pub initialisation: Initialisation,
 }
@@ -308,6 +316,7 @@ impl Default for SolverSettings {
             initial_step_s: 1e-4,
             fixed_step_s: 1e-3,
             jacobian_interval_s: 1e-2,
+            compiled: true,
             max_steps: 10_000_000,
             initialisation: Initialisation::Given,
         }

@@ -847,6 +847,10 @@ pub struct RawSolver {
     pub step: Option<Q>,
     /// How long "ros2" keeps a Jacobian (default 10 ms; a breakpoint renews it too).
     pub jacobian_interval: Option<Q>,
+    /// Whether the fixed-step methods evaluate the right-hand side as code compiled for the
+    /// scenario, where its models can be traced (default true; the results are the same to
+    /// the bit).
+    pub compiled: Option<Sp<bool>>,
     pub rtol: Option<Q>,
     /// Absolute tolerance as a fraction of each state's nominal magnitude.
     pub atol: Option<Q>,

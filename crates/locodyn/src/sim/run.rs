@@ -34,6 +34,7 @@ use super::dependencies::jacobian_entries;
 use super::ledger::EnergyLedger;
 use super::steady::{self, SteadyUnknown};
 use super::system::{Inputs, SignalBuffers, System, V, X};
+use crate::codegen::CompiledRhs;
 use crate::scenario::{
     ControllerSpec, Initialisation, Located, Scenario, SlipReference, SolverMethod,
 };
@@ -156,6 +157,8 @@ pub struct SolverStats {
     pub steps: usize,
     pub rejected_steps: usize,
     pub rhs_evaluations: u64,
+    /// Of the right-hand side evaluations, those done by the compiled code (`codegen`).
+    pub compiled_evaluations: u64,
     pub jacobian_vector_products: u64,
     pub linear_solver_setups: usize,
     pub restarts: usize,
@@ -175,6 +178,8 @@ pub struct RunResult {
     pub stats: SolverStats,
     /// Wall time of the simulation loop only (solver, models, controllers, recording).
     pub wall_time_s: f64,
+    /// Wall time of tracing and compiling the right-hand side before the loop (0 without).
+    pub codegen_time_s: f64,
     /// Controllers and the names of their state codes, as recorded in `<name>_state`.
     pub controller_states: Vec<(String, Vec<&'static str>)>,
 }
@@ -806,6 +811,22 @@ pub fn run_interruptible(
         system.signal_buffers(),
     );
 
+    // The fixed-step methods' right-hand side compiled, where the models can be traced;
+    // before the clock, as the system's assembly is.
+    let codegen_clock = Instant::now();
+    let compiled = match sc.solver.compiled && sc.solver.method.is_fixed_step() {
+        true => CompiledRhs::new(&system, 0.0, &y0, &controllers.inputs()).ok(),
+        false => None,
+    };
+    let codegen_time_s = codegen_clock.elapsed().as_secs_f64();
+    let parameters = RefCell::new(vec![
+        0.0;
+        compiled
+            .as_ref()
+            .map_or(0, CompiledRhs::parameter_count)
+    ]);
+    let compiled_count = Cell::new(0u64);
+
     let clock = Instant::now();
     let mut transitions = Vec::new();
     controllers.sample_due(0.0, &y0, &mut transitions);
@@ -835,6 +856,8 @@ pub fn run_interruptible(
         time_bps: &time_bps,
         inputs: &inputs,
         rhs_count: &rhs_count,
+        compiled: compiled.as_ref().map(|c| (c, &parameters)),
+        compiled_count: &compiled_count,
     };
     let mut book = Book {
         controllers: &mut controllers,
@@ -860,6 +883,7 @@ pub fn run_interruptible(
     let ledger = EnergyLedger::new(&system, &y0, &outcome.final_state);
     let mut stats = outcome.stats;
     stats.rhs_evaluations = rhs_count.get();
+    stats.compiled_evaluations = compiled_count.get();
     stats.jacobian_vector_products = jvp_count.get();
     Ok(RunResult {
         stop: outcome.stop,
@@ -872,6 +896,7 @@ pub fn run_interruptible(
         ledger,
         stats,
         wall_time_s,
+        codegen_time_s,
         controller_states: controllers.state_names(),
     })
 }
@@ -1056,6 +1081,10 @@ struct Loop<'a> {
     time_bps: &'a [f64],
     inputs: &'a RefCell<Inputs>,
     rhs_count: &'a Cell<u64>,
+    /// The compiled right-hand side of the fixed-step methods, with its parameters' buffer,
+    /// and the count of the evaluations it did (where its guards held).
+    compiled: Option<(&'a CompiledRhs, &'a RefCell<Vec<f64>>)>,
+    compiled_count: &'a Cell<u64>,
 }
 
 impl Loop<'_> {
@@ -1235,6 +1264,7 @@ impl Loop<'_> {
                 steps: st.number_of_steps,
                 rejected_steps: st.number_of_error_test_failures,
                 rhs_evaluations: 0,
+                compiled_evaluations: 0,
                 jacobian_vector_products: 0,
                 linear_solver_setups: st.number_of_linear_solver_setups,
                 restarts,

@@ -10,6 +10,7 @@
 use std::ops::ControlFlow;
 
 use super::{Book, Failure, Loop, Outcome, Progress, Setup, SolverStats, StopReason};
+use crate::codegen::CompiledRhs;
 use crate::sim::system::{V, X};
 
 /// A one-step method with fixed steps, driven by [`Loop::drive_fixed`].
@@ -108,9 +109,20 @@ fn hermite(y0: &[f64], f0: &[f64], y1: &[f64], f1: &[f64], h: f64, s: f64, out: 
 }
 
 impl Loop<'_> {
+    /// dy = f(t, y) with the held inputs: by the compiled right-hand side where there is
+    /// one and its guards hold (the same derivative to the bit), else by the general one.
     pub(super) fn eval(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.rhs_count.set(self.rhs_count.get() + 1);
-        self.system.rhs(t, y, &self.inputs.borrow(), dy);
+        let inputs = self.inputs.borrow();
+        if let Some((code, parameters)) = self.compiled {
+            let mut p = parameters.borrow_mut();
+            CompiledRhs::parameters(t, &inputs, &mut p);
+            if code.eval(y, &p, dy) {
+                self.compiled_count.set(self.compiled_count.get() + 1);
+                return;
+            }
+        }
+        self.system.rhs(t, y, &inputs, dy);
     }
 
     /// The stop-event functions (distance, speed) at y, positive before the event.
@@ -280,6 +292,7 @@ impl Loop<'_> {
                 steps,
                 rejected_steps: 0,
                 rhs_evaluations: 0,
+                compiled_evaluations: 0,
                 jacobian_vector_products: 0,
                 linear_solver_setups: stepper.factorisations(),
                 restarts,

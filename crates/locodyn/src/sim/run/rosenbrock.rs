@@ -366,7 +366,7 @@ impl<'a> Ros2<'a> {
             self.renewals += 1;
             let evaluations = if first {
                 self.jacobian.evaluate(lp, t, y, &mut self.yd, &mut self.dd)
-            } else if self.renewals % CHECK_EVERY == 0 {
+            } else if self.renewals.is_multiple_of(CHECK_EVERY) {
                 self.jacobian
                     .evaluate_and_check(lp, t, y, &mut self.yd, &mut self.dd)
             } else {
@@ -463,6 +463,8 @@ mod tests {
             time_bps: &[],
             inputs: &inputs,
             rhs_count: &rhs_count,
+            compiled: None,
+            compiled_count: &Cell::new(0),
         };
         let y0 = system.initial_state(0.0, 2.0);
         let setup = Setup {
