@@ -7,7 +7,7 @@
 //! Run: `cargo bench -p locodyn --bench rhs`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use locodyn::codegen::CompiledRhs;
+use locodyn::codegen::{self, CompiledRhs};
 use locodyn::scenario::{self, Scenario};
 use locodyn::sim::System;
 use num_dual::Dual64;
@@ -86,8 +86,8 @@ fn rhs(c: &mut Criterion) {
         });
         // The right-hand side compiled (codegen), where the models let it be traced.
         if let Ok(compiled) = CompiledRhs::new(&system, 0.5, &y, &inputs) {
-            let mut p = vec![0.0; compiled.parameter_count()];
-            CompiledRhs::parameters(0.5, &inputs, &mut p);
+            let mut p = vec![0.0; codegen::parameter_count(&inputs)];
+            codegen::parameters(0.5, &inputs, &mut p);
             g.bench_function(format!("{name}_compiled"), |b| {
                 b.iter(|| {
                     assert!(compiled.eval(std::hint::black_box(&y), &p, &mut dy));

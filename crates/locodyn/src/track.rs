@@ -196,8 +196,10 @@ impl Track {
 
     /// Gradient (rise over run) at x.
     #[inline]
-    pub fn gradient(&self, x: f64) -> f64 {
-        self.grad_index(x).map_or(0.0, |i| self.grad_value[i])
+    pub fn gradient<S: crate::real::Real>(&self, x: S) -> f64 {
+        partition_at(&self.grad_from, x)
+            .checked_sub(1)
+            .map_or(0.0, |i| self.grad_value[i])
     }
 
     /// Elevation H(x) = ∫ sin α dx relative to the first section start \[m\].
@@ -229,8 +231,8 @@ impl Track {
 
     /// The piece of the curvature polyline containing x: (x_a, x_b, k_a, k_b, cant_a, cant_b).
     #[inline]
-    fn curve_piece(&self, x: f64) -> Option<(f64, f64, f64, f64, f64, f64)> {
-        let n = self.curv_x.partition_point(|&s| s <= x);
+    fn curve_piece<S: crate::real::Real>(&self, x: S) -> Option<(f64, f64, f64, f64, f64, f64)> {
+        let n = partition_at(&self.curv_x, x);
         if n == 0 || n >= self.curv_x.len() {
             return None;
         }
@@ -247,11 +249,12 @@ impl Track {
 
     /// Signed curvature 1/R at x [1/m], positive in a right-hand curve.
     #[inline]
-    pub fn curvature(&self, x: f64) -> f64 {
+    pub fn curvature<S: crate::real::Real>(&self, x: S) -> S {
         match self.curve_piece(x) {
-            None => 0.0,
-            Some((xa, xb, ka, kb, _, _)) if xb > xa => ka + (kb - ka) * (x - xa) / (xb - xa),
-            Some((_, _, _, kb, _, _)) => kb,
+            None => S::zero(),
+            // ka + (kb − ka)(x − xa)/(xb − xa), in the order of operations of f64.
+            Some((xa, xb, ka, kb, _, _)) if xb > xa => (x - xa) * (kb - ka) / (xb - xa) + ka,
+            Some((_, _, _, kb, _, _)) => S::from(kb),
         }
     }
 
@@ -446,6 +449,14 @@ impl CurveResistance {
     pub fn mean(&self, x_front: f64, length: f64) -> f64 {
         (self.cumulative(x_front) - self.cumulative(x_front - length)) / length
     }
+}
+
+/// The number of `starts` at or before x (`partition_point` of `s <= x`), by the comparisons
+/// of [`Real`](crate::real::Real): a traced evaluation keeps them as guards, which together
+/// hold x within the piece found.
+#[inline]
+pub fn partition_at<S: crate::real::Real>(starts: &[f64], x: S) -> usize {
+    starts.partition_point(|&s| x.is_ge(S::from(s)))
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 
 use locodyn::codegen::compile::compile;
 use locodyn::codegen::trace::{trace, TraceError};
-use locodyn::codegen::{CodegenError, CompiledRhs};
+use locodyn::codegen::{self, CodegenError, CompiledRhs, CompiledSignals};
 use locodyn::real::Real;
 use locodyn::sim::system::System;
 
@@ -27,7 +27,7 @@ fn sd1_compiled_right_hand_side_is_the_general_one_to_the_bit() {
         let torque0 = inputs.motor_torque_nm[0];
         let n = y0.len();
         let (mut general, mut compiled) = (vec![0.0; n], vec![0.0; n]);
-        let mut p = vec![0.0; rhs.parameter_count()];
+        let mut p = vec![0.0; codegen::parameter_count(&inputs)];
         for k in 0..400 {
             let t = [
                 0.0, 1.99, 2.0, 2.01, 2.03, 2.05, 3.0, 4.0, 4.02, 4.05, 4.06, 9.9,
@@ -40,7 +40,7 @@ fn sd1_compiled_right_hand_side_is_the_general_one_to_the_bit() {
                 .collect();
             inputs.motor_torque_nm[0] = torque0 * (k % 21) as f64 / 10.0;
             sys.rhs(t, &y, &inputs, &mut general);
-            CompiledRhs::parameters(t, &inputs, &mut p);
+            codegen::parameters(t, &inputs, &mut p);
             assert!(
                 rhs.eval(&y, &p, &mut compiled),
                 "{file}: a guard failed at t = {t}"
@@ -60,11 +60,56 @@ fn sd1_compiled_right_hand_side_is_the_general_one_to_the_bit() {
     }
 }
 
+/// SD1's recorded signals with their derivative, traced once, against the general ones at
+/// the same 400 points: every value to the bit.
+#[test]
+fn sd1_compiled_signals_are_the_general_ones_to_the_bit() {
+    let sys = system("benchmarks/sd1.toml");
+    let y0 = sys.initial_state(0.0, 16.0);
+    let mut inputs = sys.default_inputs();
+    let code = CompiledSignals::new(&sys, 0.5, &y0, &inputs).unwrap();
+    let torque0 = inputs.motor_torque_nm[0];
+    let (n, nb) = (y0.len(), sys.signal_count());
+    let mut buffers = sys.signal_buffers();
+    let (mut general, mut compiled) = (vec![0.0; nb], vec![0.0; nb]);
+    let mut dy = vec![0.0; n];
+    let mut p = vec![0.0; codegen::parameter_count(&inputs)];
+    let names = sys.signal_names();
+    for k in 0..400 {
+        let t = [0.0, 2.0, 2.02, 3.0, 4.03, 7.5][k % 6] + 1e-4 * (k / 6) as f64;
+        let y: Vec<f64> = y0
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v * (1.0 + 1e-3 * (((k * 17 + i * 5) % 11) as f64 - 5.0)))
+            .collect();
+        inputs.motor_torque_nm[0] = torque0 * (k % 13) as f64 / 6.0;
+        sys.signals(t, &y, &inputs, &mut general, &mut buffers);
+        codegen::parameters(t, &inputs, &mut p);
+        assert!(
+            code.eval(&y, &p, &mut dy, &mut compiled),
+            "a guard failed at t = {t}"
+        );
+        for i in 0..nb {
+            assert_eq!(
+                general[i].to_bits(),
+                compiled[i].to_bits(),
+                "{} at t = {t}: {} against {}",
+                names[i],
+                general[i],
+                compiled[i]
+            );
+        }
+        for i in 0..n {
+            assert_eq!(buffers.derivative[i].to_bits(), dy[i].to_bits(), "f[{i}]");
+        }
+    }
+}
+
 /// A function that reads a traced value out as f64 cannot be traced: the error names the
 /// place.
 #[test]
 fn a_value_read_out_as_f64_refuses_the_trace() {
-    let r = trace(&[2.0], &[], 1, |x, _, y| {
+    let r = trace(&[2.0], &[], [1, 0], |x, _, y, _| {
         y[0] = x[0] * x[0].re();
     });
     match r {
@@ -77,7 +122,7 @@ fn a_value_read_out_as_f64_refuses_the_trace() {
 /// so; a choice by `select` holds on both sides.
 #[test]
 fn branches_are_guards_and_selects_hold_on_both_sides() {
-    let tape = trace(&[1.5], &[0.25], 2, |x, p, y| {
+    let tape = trace(&[1.5], &[0.25], [2, 0], |x, p, y, _| {
         y[0] = if x[0].is_gt(p[0]) { x[0] - p[0] } else { p[0] };
         y[1] = locodyn::real::max(x[0] * 2.0, p[0]).atan() + (x[0] * 3.0).powi(3);
     })
@@ -86,15 +131,15 @@ fn branches_are_guards_and_selects_hold_on_both_sides() {
     let code = compile(&tape).unwrap();
     let mut out = [0.0; 2];
     for x in [1.5, 0.3, 7.0, 0.26] {
-        assert!(code.eval(&[x], &[0.25], &mut out));
+        assert!(code.eval(&[x], &[0.25], &mut out, &mut []));
         assert_eq!(out[0].to_bits(), (x - 0.25).to_bits());
         let second = (x * 2.0f64).max(0.25).atan() + (x * 3.0).powi(3);
         assert_eq!(out[1].to_bits(), second.to_bits());
     }
     for x in [0.25, 0.1, -3.0, f64::NAN] {
-        assert!(!code.eval(&[x], &[0.25], &mut out), "x = {x}");
+        assert!(!code.eval(&[x], &[0.25], &mut out, &mut []), "x = {x}");
     }
-    assert!(code.eval(&[0.01], &[-1.0], &mut out));
+    assert!(code.eval(&[0.01], &[-1.0], &mut out, &mut []));
     assert_eq!(
         out[1].to_bits(),
         (0.02f64.atan() + 0.03f64.powi(3)).to_bits()
@@ -116,7 +161,7 @@ fn the_elementary_operations_round_as_f64() {
             x,
         ]
     }
-    let tape = trace(&[0.7], &[1.3], 8, |x, p, y| {
+    let tape = trace(&[0.7], &[1.3], [8, 0], |x, p, y, _| {
         y.copy_from_slice(&f(x[0], p[0]))
     })
     .unwrap();
@@ -124,7 +169,7 @@ fn the_elementary_operations_round_as_f64() {
     let mut out = [0.0; 8];
     for x in [0.7, 0.01, 1.3, 2.9, 1e-5, 33.0] {
         for p in [1.3, 0.2, 40.0] {
-            assert!(code.eval(&[x], &[p], &mut out));
+            assert!(code.eval(&[x], &[p], &mut out, &mut []));
             let expected = f(x, p);
             for (k, (a, b)) in out.iter().zip(expected).enumerate() {
                 assert_eq!(a.to_bits(), b.to_bits(), "output {k} at x = {x}, p = {p}");

@@ -21,7 +21,7 @@ fn failed(e: impl std::fmt::Display) -> CompileError {
     CompileError(e.to_string())
 }
 
-type Entry = unsafe extern "C" fn(*const f64, *const f64, *mut f64) -> u8;
+type Entry = unsafe extern "C" fn(*const f64, *const f64, *mut f64, *mut f64) -> u8;
 
 /// A tape compiled to machine code.
 pub struct Compiled {
@@ -30,7 +30,7 @@ pub struct Compiled {
     entry: Entry,
     states: usize,
     parameters: usize,
-    outputs: usize,
+    outputs: [usize; 2],
 }
 
 impl std::fmt::Debug for Compiled {
@@ -54,25 +54,33 @@ impl Drop for Compiled {
 }
 
 impl Compiled {
-    /// Evaluates the tape at (`states`, `parameters`) into `outputs`; false when a guard
-    /// fails, that is when the point would have taken another branch than the traced one
-    /// (the outputs are then not those of the function).
+    /// Evaluates the tape at (`states`, `parameters`) into its two lists of outputs; false
+    /// when a guard fails, that is when the point would have taken another branch than the
+    /// traced one (the outputs are then not those of the function).
     ///
     /// # Panics
     /// When the slices are not as long as the tape's inputs and outputs.
     #[inline]
-    pub fn eval(&self, states: &[f64], parameters: &[f64], outputs: &mut [f64]) -> bool {
+    pub fn eval(
+        &self,
+        states: &[f64],
+        parameters: &[f64],
+        first: &mut [f64],
+        second: &mut [f64],
+    ) -> bool {
         assert!(
             states.len() == self.states
                 && parameters.len() == self.parameters
-                && outputs.len() == self.outputs
+                && first.len() == self.outputs[0]
+                && second.len() == self.outputs[1]
         );
         // SAFETY: the code was generated from a tape of these numbers of states, parameters
         // and outputs: it reads states[..self.states] and parameters[..self.parameters] and
-        // writes outputs[..self.outputs] only, all checked above, calls only the functions
-        // of `ELEMENTARY` and `ld_powi` and keeps no pointer. The module that owns the code
-        // lives in `self`.
-        unsafe { (self.entry)(states.as_ptr(), parameters.as_ptr(), outputs.as_mut_ptr()) != 0 }
+        // writes first[..self.outputs[0]] and second[..self.outputs[1]] only, all checked
+        // above, calls only the functions of `ELEMENTARY` and `ld_powi` and keeps no
+        // pointer. The module that owns the code lives in `self`.
+        let (x, p) = (states.as_ptr(), parameters.as_ptr());
+        unsafe { (self.entry)(x, p, first.as_mut_ptr(), second.as_mut_ptr()) != 0 }
     }
 }
 
@@ -158,7 +166,7 @@ pub fn compile(tape: &Tape) -> Result<Compiled, CompileError> {
         .map_err(failed)?;
 
     let mut ctx = module.make_context();
-    for _ in 0..3 {
+    for _ in 0..4 {
         ctx.func.signature.params.push(AbiParam::new(pointer));
     }
     ctx.func.signature.returns.push(AbiParam::new(types::I8));
@@ -173,7 +181,8 @@ pub fn compile(tape: &Tape) -> Result<Compiled, CompileError> {
         b.append_block_params_for_function_params(block);
         b.switch_to_block(block);
         let params = b.block_params(block);
-        let (states, parameters, output) = (params[0], params[1], params[2]);
+        let (states, parameters) = (params[0], params[1]);
+        let (first, second) = (params[2], params[3]);
         let split = tape.states as u32;
         let refs: Vec<_> = imported
             .iter()
@@ -260,7 +269,11 @@ pub fn compile(tape: &Tape) -> Result<Compiled, CompileError> {
         }
         for (k, &o) in tape.outputs.iter().enumerate() {
             let v = value(&mut b, &nodes, o);
-            b.ins().store(flags, v, output, 8 * k as i32);
+            let (to, at) = match k < tape.first_outputs {
+                true => (first, k),
+                false => (second, k - tape.first_outputs),
+            };
+            b.ins().store(flags, v, to, 8 * at as i32);
         }
         let mut ok = b.ins().iconst(types::I8, 1);
         for g in &tape.guards {
@@ -287,6 +300,6 @@ pub fn compile(tape: &Tape) -> Result<Compiled, CompileError> {
         entry,
         states: tape.states,
         parameters: tape.parameters,
-        outputs: tape.outputs.len(),
+        outputs: [tape.first_outputs, tape.outputs.len() - tape.first_outputs],
     })
 }

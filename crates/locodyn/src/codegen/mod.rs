@@ -1,6 +1,7 @@
 //! Code generated for the right-hand side: the models, written once generic over [`Real`],
 //! are traced into a tape of elementary operations ([`trace`]) that Cranelift compiles to
-//! machine code ([`compile`]). [`CompiledRhs`] does this for a [`System`].
+//! machine code ([`compile`]). [`CompiledRhs`] does this for a [`System`]'s right-hand side,
+//! [`CompiledSignals`] for its recorded signals with the derivative they are taken from.
 //!
 //! [`Real`]: crate::real::Real
 
@@ -20,13 +21,48 @@ pub enum CodegenError {
     Compile(#[from] CompileError),
 }
 
+/// The parameters of a compiled function at time t with `inputs`: t, the throttle limit, the
+/// held load, the motors' torque commands ([`parameter_count`] of them).
+#[inline]
+pub fn parameters(t: f64, inputs: &Inputs, out: &mut [f64]) {
+    out[0] = t;
+    out[1] = inputs.throttle_limit;
+    out[2] = inputs.load_force_n;
+    out[3..].copy_from_slice(&inputs.motor_torque_nm);
+}
+
+/// The number of parameters of a compiled function with `inputs`.
+pub fn parameter_count(inputs: &Inputs) -> usize {
+    3 + inputs.motor_torque_nm.len()
+}
+
+/// Traces `f` (time, states, inputs, first and second outputs) at (t, y) with `inputs` and
+/// compiles it.
+fn traced(
+    t: f64,
+    y: &[f64],
+    inputs: &Inputs,
+    outputs: [usize; 2],
+    f: impl FnOnce(Traced, &[Traced], &Inputs<Traced>, &mut [Traced], &mut [Traced]),
+) -> Result<Compiled, CodegenError> {
+    let mut p = vec![0.0; parameter_count(inputs)];
+    parameters(t, inputs, &mut p);
+    let tape = trace::trace(y, &p, outputs, |x, p, first, second| {
+        let traced = Inputs {
+            throttle_limit: p[1],
+            load_force_n: p[2],
+            motor_torque_nm: p[3..].to_vec(),
+        };
+        f(p[0], x, &traced, first, second);
+    })?;
+    Ok(compile::compile(&tape)?)
+}
+
 /// The right-hand side of a [`System`] as machine code, for the branches taken at the point
-/// it was traced at. Its parameters are time, the throttle limit, the held load and the
-/// motors' torque commands ([`CompiledRhs::parameters`]).
+/// it was traced at.
 #[derive(Debug)]
 pub struct CompiledRhs {
     code: Compiled,
-    parameters: usize,
 }
 
 impl CompiledRhs {
@@ -37,41 +73,47 @@ impl CompiledRhs {
         y: &[f64],
         inputs: &Inputs,
     ) -> Result<CompiledRhs, CodegenError> {
-        let mut p = vec![0.0; 3 + inputs.motor_torque_nm.len()];
-        CompiledRhs::parameters(t, inputs, &mut p);
-        let n = y.len();
-        let tape = trace::trace(y, &p, n, |x, p, dy| {
-            let traced = Inputs {
-                throttle_limit: p[1],
-                load_force_n: p[2],
-                motor_torque_nm: p[3..].to_vec(),
-            };
-            system.rhs_with_inputs::<Traced, Traced>(p[0], x, &traced, dy);
+        let code = traced(t, y, inputs, [y.len(), 0], |t, x, inputs, dy, _| {
+            system.rhs_with_inputs::<Traced, Traced>(t, x, inputs, dy);
         })?;
-        Ok(CompiledRhs {
-            code: compile::compile(&tape)?,
-            parameters: p.len(),
-        })
+        Ok(CompiledRhs { code })
     }
 
-    /// The number of parameters.
-    pub fn parameter_count(&self) -> usize {
-        self.parameters
-    }
-
-    /// Writes the parameters of time t and `inputs` into `out`: t, the throttle limit, the
-    /// held load, the motors' torque commands.
-    pub fn parameters(t: f64, inputs: &Inputs, out: &mut [f64]) {
-        out[0] = t;
-        out[1] = inputs.throttle_limit;
-        out[2] = inputs.load_force_n;
-        out[3..].copy_from_slice(&inputs.motor_torque_nm);
-    }
-
-    /// dy = f(t, y) with the parameters `parameters`; false when a guard fails (dy is then
-    /// not the right-hand side: evaluate the general one).
+    /// dy = f(t, y) with the [`parameters`] of t and the inputs; false when a guard fails
+    /// (dy is then not the right-hand side: evaluate the general one).
     #[inline]
     pub fn eval(&self, y: &[f64], parameters: &[f64], dy: &mut [f64]) -> bool {
-        self.code.eval(y, parameters, dy)
+        self.code.eval(y, parameters, dy, &mut [])
+    }
+}
+
+/// The recorded signals of a [`System`] ([`System::signals`]) with the derivative they are
+/// taken from, as machine code.
+#[derive(Debug)]
+pub struct CompiledSignals {
+    code: Compiled,
+}
+
+impl CompiledSignals {
+    /// Traces and compiles `system`'s signals at (t, y) with `inputs`.
+    pub fn new(
+        system: &System,
+        t: f64,
+        y: &[f64],
+        inputs: &Inputs,
+    ) -> Result<CompiledSignals, CodegenError> {
+        let mut probe = system.probe::<Traced>();
+        let outputs = [y.len(), system.signal_count()];
+        let code = traced(t, y, inputs, outputs, |t, x, inputs, dy, out| {
+            system.signals_with(t, x, inputs, out, dy, &mut probe);
+        })?;
+        Ok(CompiledSignals { code })
+    }
+
+    /// The signals into `out` and the derivative into `dy` at y with the [`parameters`] of t
+    /// and the inputs; false when a guard fails (use [`System::signals`] then).
+    #[inline]
+    pub fn eval(&self, y: &[f64], parameters: &[f64], dy: &mut [f64], out: &mut [f64]) -> bool {
+        self.code.eval(y, parameters, dy, out)
     }
 }

@@ -86,11 +86,13 @@ pub struct Guard {
 
 /// A traced function: its operations, the guards of its branches and its outputs. Its inputs
 /// are two lists (the states and the parameters of a right-hand side); input k < `states` is
-/// state k, input `states` + j parameter j.
+/// state k, input `states` + j parameter j. Its outputs are two lists too (a derivative and
+/// the signals taken with it): the first `first_outputs` and the rest.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tape {
     pub states: usize,
     pub parameters: usize,
+    pub first_outputs: usize,
     pub ops: Vec<Op>,
     pub guards: Vec<Guard>,
     pub outputs: Vec<Operand>,
@@ -127,12 +129,12 @@ fn record<T>(f: impl FnOnce(&mut Recording) -> T) -> T {
 }
 
 /// Traces `f` at the point (`states`, `parameters`): `f` gets them as traced values and
-/// writes `outputs` traced values.
+/// writes two lists of `outputs[0]` and `outputs[1]` traced values.
 pub fn trace(
     states: &[f64],
     parameters: &[f64],
-    outputs: usize,
-    f: impl FnOnce(&[Traced], &[Traced], &mut [Traced]),
+    outputs: [usize; 2],
+    f: impl FnOnce(&[Traced], &[Traced], &mut [Traced], &mut [Traced]),
 ) -> Result<Tape, TraceError> {
     let previous = RECORDING.with(|r| r.borrow_mut().replace(Recording::default()));
     assert!(previous.is_none(), "trace() is not reentrant");
@@ -142,9 +144,10 @@ pub fn trace(
         .enumerate()
         .map(|(k, &value)| Traced::push(value, Op::Input(k as u32)))
         .collect();
-    let mut ys = vec![Traced::from(0.0); outputs];
+    let mut ys = vec![Traced::from(0.0); outputs[0] + outputs[1]];
     let (x, p) = xs.split_at(states.len());
-    f(x, p, &mut ys);
+    let (first, second) = ys.split_at_mut(outputs[0]);
+    f(x, p, first, second);
     let recording = RECORDING
         .with(|r| r.borrow_mut().take())
         .expect("recording in place");
@@ -155,6 +158,7 @@ pub fn trace(
     Ok(Tape {
         states: states.len(),
         parameters: parameters.len(),
+        first_outputs: outputs[0],
         ops: recording.ops,
         guards: recording.guards,
         outputs: ys.iter().map(|y| y.operand()).collect(),

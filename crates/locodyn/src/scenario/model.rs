@@ -58,17 +58,19 @@ impl Schedule {
 
     /// The value at t; at a step, the value after it.
     #[inline]
-    pub fn value(&self, t: f64) -> f64 {
-        let n = self.points.partition_point(|p| p.0 <= t);
+    pub fn value<S: crate::real::Real>(&self, t: S) -> S {
+        // The comparisons of Real: a traced evaluation keeps them as guards.
+        let n = self.points.partition_point(|p| t.is_ge(S::from(p.0)));
         if n == 0 {
-            return self.points[0].1;
+            return S::from(self.points[0].1);
         }
         if n >= self.points.len() {
-            return self.points[n - 1].1;
+            return S::from(self.points[n - 1].1);
         }
         let (t0, v0) = self.points[n - 1];
         let (t1, v1) = self.points[n];
-        v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+        // v0 + (v1 − v0)(t − t0)/(t1 − t0), in the order of operations of f64.
+        (t - t0) * (v1 - v0) / (t1 - t0) + v0
     }
 
     /// The times where the schedule has a kink or a step.

@@ -34,7 +34,7 @@ use super::dependencies::jacobian_entries;
 use super::ledger::EnergyLedger;
 use super::steady::{self, SteadyUnknown};
 use super::system::{Inputs, SignalBuffers, System, V, X};
-use crate::codegen::CompiledRhs;
+use crate::codegen::{self, CompiledRhs, CompiledSignals};
 use crate::scenario::{
     ControllerSpec, Initialisation, Located, Scenario, SlipReference, SolverMethod,
 };
@@ -611,6 +611,8 @@ struct Recorder {
     scratch: Vec<f64>,
     /// The signals' derivative evaluation and wheel contacts.
     buffers: SignalBuffers,
+    /// The signals compiled (`codegen`), with the buffer of their parameters.
+    compiled: Option<(CompiledSignals, Vec<f64>)>,
     interval: f64,
     next_index: u64,
 }
@@ -652,6 +654,7 @@ impl Recorder {
         interval: f64,
         capacity: usize,
         buffers: SignalBuffers,
+        compiled: Option<(CompiledSignals, Vec<f64>)>,
     ) -> Recorder {
         let names = selected.iter().map(|&i| all_names[i].clone()).collect();
         let every_signal =
@@ -660,6 +663,7 @@ impl Recorder {
             every_signal,
             scratch: vec![0.0; all_names.len()],
             buffers,
+            compiled,
             selected,
             series: TimeSeries::new(names, capacity),
             interval,
@@ -683,7 +687,15 @@ impl Recorder {
         y: &[f64],
     ) -> &[f64] {
         let nb = system.signal_count();
-        system.signals(t, y, inputs, &mut self.scratch[..nb], &mut self.buffers);
+        // The compiled signals where their guards hold (the same values to the bit), else
+        // the general ones, which then write every value again.
+        let compiled = self.compiled.as_mut().is_some_and(|(code, p)| {
+            codegen::parameters(t, inputs, p);
+            code.eval(y, p, &mut self.buffers.derivative, &mut self.scratch[..nb])
+        });
+        if !compiled {
+            system.signals(t, y, inputs, &mut self.scratch[..nb], &mut self.buffers);
+        }
         controllers.signals(&mut self.scratch[nb..]);
         let scratch = &self.scratch;
         if self.every_signal {
@@ -802,6 +814,21 @@ pub fn run_interruptible(
     } = prepare(sc)?;
     let n = system.len();
     let x_start = y0[X];
+    // The fixed-step methods' right-hand side and signals compiled, where the models can be
+    // traced; before the clock, as the system's assembly is.
+    let codegen_clock = Instant::now();
+    let held = controllers.inputs();
+    let (compiled, compiled_signals) = match sc.solver.compiled && sc.solver.method.is_fixed_step()
+    {
+        true => (
+            CompiledRhs::new(&system, 0.0, &y0, &held).ok(),
+            CompiledSignals::new(&system, 0.0, &y0, &held).ok(),
+        ),
+        false => (None, None),
+    };
+    let codegen_time_s = codegen_clock.elapsed().as_secs_f64();
+    let parameters = RefCell::new(vec![0.0; codegen::parameter_count(&held)]);
+    let compiled_count = Cell::new(0u64);
     let capacity = ((sc.stop.time_s / sc.output.interval_s) as usize + 2).min(1 << 24);
     let mut recorder = Recorder::new(
         &names,
@@ -809,23 +836,8 @@ pub fn run_interruptible(
         sc.output.interval_s,
         capacity,
         system.signal_buffers(),
+        compiled_signals.map(|c| (c, parameters.borrow().clone())),
     );
-
-    // The fixed-step methods' right-hand side compiled, where the models can be traced;
-    // before the clock, as the system's assembly is.
-    let codegen_clock = Instant::now();
-    let compiled = match sc.solver.compiled && sc.solver.method.is_fixed_step() {
-        true => CompiledRhs::new(&system, 0.0, &y0, &controllers.inputs()).ok(),
-        false => None,
-    };
-    let codegen_time_s = codegen_clock.elapsed().as_secs_f64();
-    let parameters = RefCell::new(vec![
-        0.0;
-        compiled
-            .as_ref()
-            .map_or(0, CompiledRhs::parameter_count)
-    ]);
-    let compiled_count = Cell::new(0u64);
 
     let clock = Instant::now();
     let mut transitions = Vec::new();

@@ -11,7 +11,7 @@ use crate::mechanics::{
 };
 use crate::motor::supply::Supply;
 use crate::motor::MotorOutput;
-use crate::real::Real;
+use crate::real::{Cmp, Real};
 use crate::scenario::{Scenario, Schedule};
 use crate::track::CurveResistance;
 use crate::train::{PointMassTrain, TrainForces};
@@ -138,7 +138,7 @@ pub struct SignalBuffers {
 /// What one right-hand side evaluation computes on its way that the signals show, so that
 /// they need not compute it again: each wheel's contact, spring's torque and motor's outputs
 /// (the drives' in order) and the train's forces but the wheels'.
-struct Probe<S> {
+pub(crate) struct Probe<S> {
     contacts: Vec<WheelContact<S>>,
     spring_torques_nm: Vec<S>,
     motors: Vec<MotorOutput<S>>,
@@ -1106,15 +1106,17 @@ impl System {
     }
 
     /// Total adhesion limit [N] of the units that have one.
-    fn adhesion_limit_total(&self, t: f64, y: &[f64]) -> f64 {
+    fn adhesion_limit_total<S: Real>(&self, t: f64, y: &[S]) -> S {
         self.traction
             .iter()
             .filter_map(|s| {
-                let x = self.vehicle_front(y, s.vehicle) + self.train.offsets_m[s.vehicle];
+                let front = self.vehicle_front(y, s.vehicle).re();
+                let x = front + self.train.offsets_m[s.vehicle];
                 let v = y[self.vehicle_speed_index(s.vehicle)];
                 self.train.adhesion_limit(s.vehicle, t, x, v)
             })
-            .sum()
+            // From −0 as f64's sum.
+            .fold(S::from(-0.0), |sum, limit| sum + limit)
     }
 
     /// Throttle command at t: the driver's schedule, capped by the controllers.
@@ -1123,9 +1125,14 @@ impl System {
         self.throttle_at(t, inputs.throttle_limit)
     }
 
-    /// [`System::throttle`] with the throttle limit `limit`.
-    fn throttle_at(&self, t: f64, limit: f64) -> f64 {
-        self.throttle.value(t).min(limit).clamp(0.0, 1.0)
+    /// [`System::throttle`] with the throttle limit `limit`: the schedule's value, no more
+    /// than the limit, within [0, 1] (as f64's `min` and `clamp` for values that are not NaN).
+    fn throttle_at<S: Real>(&self, t: S, limit: S) -> S {
+        let u = self.throttle.value(t);
+        let u = S::select(Cmp::Lt, limit, u, limit, u);
+        let zero = S::zero();
+        let one = S::from(1.0);
+        S::select(Cmp::Lt, u, zero, zero, S::select(Cmp::Gt, u, one, one, u))
     }
 
     /// The force of traction unit `slot` at throttle u; writes its lag's derivative when `dy`
@@ -1342,7 +1349,9 @@ impl System {
         // The throttle and the traction units take time and the throttle limit as values.
         let u = match self.traction.is_empty() {
             true => 0.0,
-            false => self.throttle_at(t.re(), inputs.throttle_limit.re()),
+            false => self
+                .throttle_at(S::from(t), S::from(inputs.throttle_limit))
+                .re(),
         };
         for slot in &self.traction {
             let f = self.unit_force(slot, t.re(), y, u, Some(dy));
@@ -1523,37 +1532,43 @@ impl System {
 
     /// The buffers [`System::signals`] works in.
     pub fn signal_buffers(&self) -> SignalBuffers {
+        SignalBuffers {
+            derivative: vec![0.0; self.len()],
+            probe: self.probe(),
+        }
+    }
+
+    /// The buffers of what one evaluation shows the signals, in the scalar S.
+    pub(crate) fn probe<S: Real>(&self) -> Probe<S> {
+        let zero = S::zero();
         let none = WheelContact {
-            force: 0.0,
-            slip: 0.0,
+            force: zero,
+            slip: zero,
             rolling_radius_m: 0.0,
-            yaw_speed: 0.0,
-            lateral_force: 0.0,
-            lateral_slip: 0.0,
-            load_n: 0.0,
+            yaw_speed: zero,
+            lateral_force: zero,
+            lateral_slip: zero,
+            load_n: zero,
         };
         let idle = MotorOutput {
-            torque_nm: 0.0,
-            input_w: 0.0,
-            motor_loss_w: 0.0,
-            converter_loss_w: 0.0,
+            torque_nm: zero,
+            input_w: zero,
+            motor_loss_w: zero,
+            converter_loss_w: zero,
             stator_current_a: 0.0,
             stator_frequency_hz: 0.0,
             stator_voltage_v: 0.0,
         };
         let count = |f: fn(&Network) -> usize| self.networks.iter().map(f).sum();
-        SignalBuffers {
-            derivative: vec![0.0; self.len()],
-            probe: Probe {
-                contacts: vec![none; count(|n| n.wheels.len())],
-                spring_torques_nm: vec![0.0; count(|n| n.springs.len())],
-                motors: vec![idle; count(|n| n.motors.len())],
-                forces: TrainForces {
-                    traction: 0.0,
-                    resistance: 0.0,
-                    curve_resistance: 0.0,
-                    gravity: 0.0,
-                },
+        Probe {
+            contacts: vec![none; count(|n| n.wheels.len())],
+            spring_torques_nm: vec![zero; count(|n| n.springs.len())],
+            motors: vec![idle; count(|n| n.motors.len())],
+            forces: TrainForces {
+                traction: zero,
+                resistance: zero,
+                curve_resistance: zero,
+                gravity: zero,
             },
         }
     }
@@ -1569,30 +1584,45 @@ impl System {
         out: &mut [f64],
         buffers: &mut SignalBuffers,
     ) {
-        self.rhs_and_probe(
+        self.signals_with(
             t,
             y,
             inputs,
+            out,
             &mut buffers.derivative,
-            Some(&mut buffers.probe),
+            &mut buffers.probe,
         );
-        let probe = &buffers.probe;
+    }
+
+    /// [`System::signals`] with time and the inputs in a scalar of their own (as
+    /// [`System::rhs_with_inputs`]), the derivative into `derivative`, in the buffers `probe`.
+    pub(crate) fn signals_with<S: Real + From<T>, T: Real>(
+        &self,
+        t: T,
+        y: &[S],
+        inputs: &Inputs<T>,
+        out: &mut [S],
+        derivative: &mut [S],
+        probe: &mut Probe<S>,
+    ) {
+        self.rhs_and_probe(t, y, inputs, derivative, Some(probe));
+        let probe = &*probe;
         // Each wheel's force goes into its own column; the totals and the axle signals are
         // read from there.
         let mut forces = probe.forces;
         let x = y[X];
-        out[0] = t;
+        out[0] = S::from(t);
         out[1] = x;
         out[2] = y[V];
-        out[4] = 1000.0 * self.train.track.gradient(x);
+        out[4] = S::from(1000.0 * self.train.track.gradient(x));
         out[5] = self.train.track.curvature(x);
         out[7] = forces.resistance;
         out[8] = forces.curve_resistance;
         out[9] = forces.gravity;
-        out[10] = self.throttle(t, inputs);
+        out[10] = self.throttle_at(S::from(t), S::from(inputs.throttle_limit));
         let mut k = BASE_SIGNALS.len();
         if self.has_adhesion_limits() {
-            out[k] = self.adhesion_limit_total(t, y);
+            out[k] = self.adhesion_limit_total(t.re(), y);
             k += 1;
         }
         // The wheels' count over the drives (for the curving block); the vehicles' lateral
@@ -1600,7 +1630,7 @@ impl System {
         let (mut wheel, mut spring) = (0, 0);
         for &(_, _, power) in &self.curving_columns {
             if let Some(col) = power {
-                out[col] = 0.0;
+                out[col] = S::zero();
             }
         }
         for net in &self.networks {
@@ -1629,7 +1659,7 @@ impl System {
                 out[k + 1] = c.slip;
                 k += 2;
                 if self.curving.is_some() {
-                    out[self.curving_column0 + wheel] = c.rolling_radius_m;
+                    out[self.curving_column0 + wheel] = S::from(c.rolling_radius_m);
                     if let Some(&(_, _, Some(col))) =
                         self.curving_columns.iter().find(|e| e.0 == net.vehicle)
                     {
@@ -1647,13 +1677,13 @@ impl System {
                 out[k] = o.torque_nm;
                 out[k + 1] = o.torque_nm;
                 out[k + 2] = y[net.omega0 + pm.motor.node] * pm.motor.ratio;
-                out[k + 3] = inputs.motor_torque_nm[net.motor0 + j];
+                out[k + 3] = S::from(inputs.motor_torque_nm[net.motor0 + j]);
                 out[k + 4] = o.input_w;
                 k += 5;
                 if Self::is_electrical(pm) {
-                    out[k] = o.stator_current_a;
-                    out[k + 1] = o.stator_frequency_hz;
-                    out[k + 2] = o.stator_voltage_v;
+                    out[k] = S::from(o.stator_current_a);
+                    out[k + 1] = S::from(o.stator_frequency_hz);
+                    out[k + 2] = S::from(o.stator_voltage_v);
                     k += 3;
                 }
             }
@@ -1665,13 +1695,13 @@ impl System {
         }
         out[6] = forces.traction;
         // The lead vehicle's acceleration (of the whole train when it is rigid).
-        out[3] = buffers.derivative[V];
+        out[3] = derivative[V];
         for (i, sp) in self.supplies.iter().enumerate() {
             let n = sp.supply.state_count();
             let x = &y[sp.state0..sp.state0 + n];
             out[k] = sp.supply.dc_voltage(x);
             // The load of the link: the inputs of its motors.
-            let mut load = 0.0;
+            let mut load = S::zero();
             for net in &self.networks {
                 for (j, pm) in net.motors.iter().enumerate() {
                     if pm.motor.supply == Some(i) {
@@ -1679,13 +1709,13 @@ impl System {
                     }
                 }
             }
-            let mut dx = [0.0; 3];
+            let mut dx = [S::zero(); 3];
             out[k + 1] = sp.supply.evaluate(x, load, &mut dx[..n]).line_w;
             k += 2;
         }
         for (n, group) in &self.axles {
             let net = &self.networks[*n];
-            let (mut f, mut slip, mut load) = (0.0, 0.0, 0.0);
+            let (mut f, mut slip, mut load) = (S::zero(), S::zero(), S::zero());
             let varies = Self::loads_vary(net);
             for &i in group {
                 let c = self.wheel_columns[*n][i];
@@ -1694,11 +1724,11 @@ impl System {
                 load += if varies {
                     out[c + 2]
                 } else {
-                    net.wheels[i].load_n
+                    S::from(net.wheels[i].load_n)
                 };
             }
             let v = y[self.vehicle_speed_index(net.vehicle)];
-            slip /= group.len() as f64;
+            slip = slip / group.len() as f64;
             let v = net.axle_speed(group[0], y, v);
             let v_ref = match &net.contact {
                 Some(crate::contact::ContactLaw::Polach { model, .. }) => {

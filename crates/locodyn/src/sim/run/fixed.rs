@@ -10,7 +10,7 @@
 use std::ops::ControlFlow;
 
 use super::{Book, Failure, Loop, Outcome, Progress, Setup, SolverStats, StopReason};
-use crate::codegen::CompiledRhs;
+use crate::codegen;
 use crate::sim::system::{V, X};
 
 /// A one-step method with fixed steps, driven by [`Loop::drive_fixed`].
@@ -116,7 +116,7 @@ impl Loop<'_> {
         let inputs = self.inputs.borrow();
         if let Some((code, parameters)) = self.compiled {
             let mut p = parameters.borrow_mut();
-            CompiledRhs::parameters(t, &inputs, &mut p);
+            codegen::parameters(t, &inputs, &mut p);
             if code.eval(y, &p, dy) {
                 self.compiled_count.set(self.compiled_count.get() + 1);
                 return;
