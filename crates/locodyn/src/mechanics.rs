@@ -342,9 +342,9 @@ pub struct Network {
 /// their tables at.
 #[derive(Clone, Copy)]
 pub struct WheelSite<'a, S> {
-    /// The time [s], in the scalar of the evaluation (a constant but for a traced one).
+    /// The time \[s\], in the scalar of the evaluation (a constant but for a traced one).
     pub t: S,
-    /// The train's front position [m], read as a value by the lookups along the line
+    /// The train's front position \[m\], read as a value by the lookups along the line
     /// ([`WheelSite::x_m`]).
     pub front_m: S,
     pub rail: &'a RailCondition,

@@ -99,8 +99,8 @@ fn sd1_compiled_signals_are_the_general_ones_to_the_bit() {
                 compiled[i]
             );
         }
-        for i in 0..n {
-            assert_eq!(buffers.derivative[i].to_bits(), dy[i].to_bits(), "f[{i}]");
+        for (i, (a, b)) in buffers.derivative.iter().zip(&dy).enumerate() {
+            assert_eq!(a.to_bits(), b.to_bits(), "f[{i}]");
         }
     }
 }
@@ -241,5 +241,31 @@ fn sd1_runs_the_same_to_the_bit_with_the_compiled_right_hand_side() {
         for (x, y) in compiled.final_state.iter().zip(&general.final_state) {
             assert_eq!(x.to_bits(), y.to_bits(), "{method}: final state");
         }
+    }
+}
+
+/// A run that leaves the traced branches: SD1 with a throttle schedule that steps at 3 s,
+/// whose recorded throttle the signals' trace (taken at t = 0) guards on t < 3 s. After the
+/// step the compiled signals fail their guards and the recorder goes on with the general
+/// ones; the run is the same to the bit as without compiled code.
+#[test]
+fn a_run_that_leaves_the_traced_branches_is_the_same_to_the_bit() {
+    let throttle = "driver.throttle = [{ at = \"0 s\", value = 1.0 }, { at = \"3 s\", value = 1.0 }, { at = \"3 s\", value = 0.5 }]";
+    let m = "solver.method = \"rk4\"";
+    let compiled = run("benchmarks/sd1.toml", &[m, throttle]);
+    let general = run(
+        "benchmarks/sd1.toml",
+        &[m, throttle, "solver.compiled = false"],
+    );
+    let u = compiled.series.column("throttle").unwrap();
+    assert_eq!((u[0], u[u.len() - 1]), (1.0, 0.5));
+    assert_eq!(compiled.transitions, general.transitions);
+    for i in 0..compiled.series.names.len() {
+        let (a, b) = (compiled.series.column_at(i), general.series.column_at(i));
+        assert!(
+            a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{}",
+            compiled.series.names[i]
+        );
     }
 }

@@ -21,6 +21,11 @@ pub enum CodegenError {
     Compile(#[from] CompileError),
 }
 
+/// After this many evaluations whose guards failed, a run keeps to the general right-hand
+/// side and signals: it has left the branches traced for good (a gradient, a curve, a wheel
+/// lifting), and trying the compiled code first would cost it both.
+pub const GUARD_FAILURES: u32 = 16;
+
 /// The parameters of a compiled function at time t with `inputs`: t, the throttle limit, the
 /// held load, the motors' torque commands ([`parameter_count`] of them).
 #[inline]

@@ -611,8 +611,10 @@ struct Recorder {
     scratch: Vec<f64>,
     /// The signals' derivative evaluation and wheel contacts.
     buffers: SignalBuffers,
-    /// The signals compiled (`codegen`), with the buffer of their parameters.
+    /// The signals compiled (`codegen`), with the buffer of their parameters; dropped after
+    /// [`codegen::GUARD_FAILURES`] evaluations whose guards failed.
     compiled: Option<(CompiledSignals, Vec<f64>)>,
+    guard_failures: u32,
     interval: f64,
     next_index: u64,
 }
@@ -664,6 +666,7 @@ impl Recorder {
             scratch: vec![0.0; all_names.len()],
             buffers,
             compiled,
+            guard_failures: 0,
             selected,
             series: TimeSeries::new(names, capacity),
             interval,
@@ -694,6 +697,12 @@ impl Recorder {
             code.eval(y, p, &mut self.buffers.derivative, &mut self.scratch[..nb])
         });
         if !compiled {
+            if self.compiled.is_some() {
+                self.guard_failures += 1;
+                if self.guard_failures >= codegen::GUARD_FAILURES {
+                    self.compiled = None;
+                }
+            }
             system.signals(t, y, inputs, &mut self.scratch[..nb], &mut self.buffers);
         }
         controllers.signals(&mut self.scratch[nb..]);
@@ -829,6 +838,7 @@ pub fn run_interruptible(
     let codegen_time_s = codegen_clock.elapsed().as_secs_f64();
     let parameters = RefCell::new(vec![0.0; codegen::parameter_count(&held)]);
     let compiled_count = Cell::new(0u64);
+    let guard_failures = Cell::new(0u32);
     let capacity = ((sc.stop.time_s / sc.output.interval_s) as usize + 2).min(1 << 24);
     let mut recorder = Recorder::new(
         &names,
@@ -868,7 +878,7 @@ pub fn run_interruptible(
         time_bps: &time_bps,
         inputs: &inputs,
         rhs_count: &rhs_count,
-        compiled: compiled.as_ref().map(|c| (c, &parameters)),
+        compiled: compiled.as_ref().map(|c| (c, &parameters, &guard_failures)),
         compiled_count: &compiled_count,
     };
     let mut book = Book {
@@ -1087,15 +1097,19 @@ struct Book<'a> {
     transitions: &'a mut Vec<Transition>,
 }
 
+/// The compiled right-hand side of a loop, its parameters' buffer and its guard failures.
+type CompiledStages<'a> = (&'a CompiledRhs, &'a RefCell<Vec<f64>>, &'a Cell<u32>);
+
 struct Loop<'a> {
     system: &'a System,
     stop_time: f64,
     time_bps: &'a [f64],
     inputs: &'a RefCell<Inputs>,
     rhs_count: &'a Cell<u64>,
-    /// The compiled right-hand side of the fixed-step methods, with its parameters' buffer,
-    /// and the count of the evaluations it did (where its guards held).
-    compiled: Option<(&'a CompiledRhs, &'a RefCell<Vec<f64>>)>,
+    /// The compiled right-hand side of the fixed-step methods, with its parameters' buffer
+    /// and the count of its evaluations whose guards failed; and the count of the
+    /// evaluations it did.
+    compiled: Option<CompiledStages<'a>>,
     compiled_count: &'a Cell<u64>,
 }
 
