@@ -79,6 +79,7 @@ pub fn summary(sc: &Scenario, r: &RunResult) -> Value {
         "real_time_factor": real_time_factor,
         "solver": {
             "method": sc.solver.method.name(),
+            "compiled": sc.solver.compiled,
             "rtol": sc.solver.rtol,
             "atol": sc.solver.atol,
             "initial_step_s": sc.solver.initial_step_s,
