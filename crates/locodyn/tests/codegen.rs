@@ -269,3 +269,15 @@ fn a_run_that_leaves_the_traced_branches_is_the_same_to_the_bit() {
         );
     }
 }
+
+/// A panic inside a traced function leaves no recording behind: the next trace on the same
+/// thread works.
+#[test]
+fn a_panic_while_tracing_leaves_the_next_trace_working() {
+    let caught = std::panic::catch_unwind(|| {
+        let _ = trace(&[1.0], &[], [1, 0], |_, _, _, _| panic!("a model fails"));
+    });
+    assert!(caught.is_err());
+    let tape = trace(&[1.0], &[], [1, 0], |x, _, y, _| y[0] = x[0] * 2.0).unwrap();
+    assert_eq!(tape.ops.len(), 2);
+}

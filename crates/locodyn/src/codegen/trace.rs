@@ -138,6 +138,15 @@ pub fn trace(
 ) -> Result<Tape, TraceError> {
     let previous = RECORDING.with(|r| r.borrow_mut().replace(Recording::default()));
     assert!(previous.is_none(), "trace() is not reentrant");
+    // Takes the recording down however `f` ends, so that a panic in it (caught by a caller)
+    // leaves none behind for the next trace on this thread.
+    struct Ending;
+    impl Drop for Ending {
+        fn drop(&mut self) {
+            RECORDING.with(|r| r.borrow_mut().take());
+        }
+    }
+    let ending = Ending;
     let xs: Vec<Traced> = states
         .iter()
         .chain(parameters)
@@ -151,6 +160,7 @@ pub fn trace(
     let recording = RECORDING
         .with(|r| r.borrow_mut().take())
         .expect("recording in place");
+    drop(ending);
     if !recording.leaks.is_empty() {
         let places: Vec<String> = recording.leaks.iter().map(|l| l.to_string()).collect();
         return Err(TraceError::Leak(places.join(", ")));
