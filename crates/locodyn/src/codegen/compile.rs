@@ -77,44 +77,42 @@ impl Compiled {
         // SAFETY: the code was generated from a tape of these numbers of states, parameters
         // and outputs: it reads states[..self.states] and parameters[..self.parameters] and
         // writes first[..self.outputs[0]] and second[..self.outputs[1]] only, all checked
-        // above, calls only the functions of `ELEMENTARY` and `ld_powi` and keeps no
+        // above, calls only the functions of `CALLED_AT` and `ld_powi` and keeps no
         // pointer. The module that owns the code lives in `self`.
         let (x, p) = (states.as_ptr(), parameters.as_ptr());
         unsafe { (self.entry)(x, p, first.as_mut_ptr(), second.as_mut_ptr()) != 0 }
     }
 }
 
-extern "C" fn ld_exp(x: f64) -> f64 {
-    x.exp()
+/// The elementary functions the code calls (Sqrt and Abs are instructions), each through
+/// [`called`] at its index.
+const CALLED: [Func; 6] = [
+    Func::Exp,
+    Func::Ln,
+    Func::Atan,
+    Func::Tanh,
+    Func::Sin,
+    Func::Cos,
+];
+
+/// `CALLED[K]` in Rust's f64 ([`Func::apply`], as the trace computed it), for the code to call.
+extern "C" fn called<const K: usize>(x: f64) -> f64 {
+    CALLED[K].apply(x)
 }
-extern "C" fn ld_ln(x: f64) -> f64 {
-    x.ln()
-}
-extern "C" fn ld_atan(x: f64) -> f64 {
-    x.atan()
-}
-extern "C" fn ld_tanh(x: f64) -> f64 {
-    x.tanh()
-}
-extern "C" fn ld_sin(x: f64) -> f64 {
-    x.sin()
-}
-extern "C" fn ld_cos(x: f64) -> f64 {
-    x.cos()
-}
+
+/// The address of [`called`] for each function of [`CALLED`].
+const CALLED_AT: [*const u8; 6] = [
+    called::<0> as *const u8,
+    called::<1> as *const u8,
+    called::<2> as *const u8,
+    called::<3> as *const u8,
+    called::<4> as *const u8,
+    called::<5> as *const u8,
+];
+
 extern "C" fn ld_powi(x: f64, n: i32) -> f64 {
     x.powi(n)
 }
-
-/// The functions the code calls, by name.
-const ELEMENTARY: [(&str, *const u8); 6] = [
-    ("ld_exp", ld_exp as *const u8),
-    ("ld_ln", ld_ln as *const u8),
-    ("ld_atan", ld_atan as *const u8),
-    ("ld_tanh", ld_tanh as *const u8),
-    ("ld_sin", ld_sin as *const u8),
-    ("ld_cos", ld_cos as *const u8),
-];
 
 fn float_cc(cmp: Cmp) -> FloatCC {
     match cmp {
@@ -139,8 +137,9 @@ pub fn compile(tape: &Tape) -> Result<Compiled, CompileError> {
         .finish(settings::Flags::new(flags))
         .map_err(failed)?;
     let mut builder = JITBuilder::with_isa(isa, default_libcall_names());
-    for (name, f) in ELEMENTARY {
-        builder.symbol(name, f);
+    let name = |f: Func| format!("ld_{f:?}");
+    for (&f, &at) in CALLED.iter().zip(&CALLED_AT) {
+        builder.symbol(name(f), at);
     }
     builder.symbol("ld_powi", ld_powi as *const u8);
     let mut module = JITModule::new(builder);
@@ -154,10 +153,10 @@ pub fn compile(tape: &Tape) -> Result<Compiled, CompileError> {
     powi.params.push(AbiParam::new(types::I32));
     powi.returns.push(AbiParam::new(types::F64));
     let mut imported = Vec::new();
-    for (name, _) in ELEMENTARY {
+    for &f in &CALLED {
         imported.push(
             module
-                .declare_function(name, Linkage::Import, &unary)
+                .declare_function(&name(f), Linkage::Import, &unary)
                 .map_err(failed)?,
         );
     }
@@ -223,24 +222,15 @@ pub fn compile(tape: &Tape) -> Result<Compiled, CompileError> {
                 }
                 Op::Unary(f, x) => {
                     let x = value(&mut b, &nodes, x);
-                    let call = match f {
-                        Func::Sqrt => None,
-                        Func::Abs => None,
-                        Func::Exp => Some(refs[0]),
-                        Func::Ln => Some(refs[1]),
-                        Func::Atan => Some(refs[2]),
-                        Func::Tanh => Some(refs[3]),
-                        Func::Sin => Some(refs[4]),
-                        Func::Cos => Some(refs[5]),
-                    };
-                    match (f, call) {
-                        (Func::Sqrt, _) => b.ins().sqrt(x),
-                        (Func::Abs, _) => b.ins().fabs(x),
-                        (_, Some(r)) => {
+                    match f {
+                        Func::Sqrt => b.ins().sqrt(x),
+                        Func::Abs => b.ins().fabs(x),
+                        _ => {
+                            let k = CALLED.iter().position(|&g| g == f);
+                            let r = refs[k.expect("every other function is called")];
                             let c = b.ins().call(r, &[x]);
                             b.inst_results(c)[0]
                         }
-                        (_, None) => unreachable!("every other function is called"),
                     }
                 }
                 Op::Powi(x, n) => {
