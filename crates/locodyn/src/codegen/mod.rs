@@ -63,6 +63,39 @@ fn traced(
     Ok(compile::compile(&tape)?)
 }
 
+/// Compiled code in a run: with the buffer of its parameters, and the count of its
+/// evaluations whose guards failed, after [`GUARD_FAILURES`] of which it is not tried again.
+#[derive(Debug)]
+pub struct InRun<C> {
+    code: C,
+    parameters: Vec<f64>,
+    failures: u32,
+}
+
+impl<C> InRun<C> {
+    /// `code` for a run with inputs shaped as `inputs`.
+    pub fn new(code: C, inputs: &Inputs) -> InRun<C> {
+        InRun {
+            code,
+            parameters: vec![0.0; parameter_count(inputs)],
+            failures: 0,
+        }
+    }
+
+    /// `eval(code, parameters)` at time t with `inputs`, unless the code has been given up;
+    /// false when it was not tried or its guards failed (evaluate the general code then).
+    #[inline]
+    pub fn eval(&mut self, t: f64, inputs: &Inputs, eval: impl FnOnce(&C, &[f64]) -> bool) -> bool {
+        if self.failures >= GUARD_FAILURES {
+            return false;
+        }
+        parameters(t, inputs, &mut self.parameters);
+        let held = eval(&self.code, &self.parameters);
+        self.failures += u32::from(!held);
+        held
+    }
+}
+
 /// The right-hand side of a [`System`] as machine code, for the branches taken at the point
 /// it was traced at.
 #[derive(Debug)]

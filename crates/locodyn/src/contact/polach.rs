@@ -90,7 +90,14 @@ pub struct Polach {
 #[inline]
 pub fn reference_speed<S: Real>(speed: S, v_r: f64) -> S {
     let v = speed.abs();
-    S::select(Cmp::Ge, v, S::from(v_r), v, v * v / (2.0 * v_r) + 0.5 * v_r)
+    // Lazy, so that f64 takes the parabola's division only below v_r.
+    S::select_with(
+        Cmp::Ge,
+        v,
+        S::from(v_r),
+        || v,
+        || v * v / (2.0 * v_r) + 0.5 * v_r,
+    )
 }
 
 /// The argument of the maximum of a unimodal f on [lo, hi] by golden-section search, to 1e-12.

@@ -34,7 +34,7 @@ use super::dependencies::jacobian_entries;
 use super::ledger::EnergyLedger;
 use super::steady::{self, SteadyUnknown};
 use super::system::{Inputs, SignalBuffers, System, V, X};
-use crate::codegen::{self, CompiledRhs, CompiledSignals};
+use crate::codegen::{CompiledRhs, CompiledSignals, InRun};
 use crate::scenario::{
     ControllerSpec, Initialisation, Located, Scenario, SlipReference, SolverMethod,
 };
@@ -611,10 +611,8 @@ struct Recorder {
     scratch: Vec<f64>,
     /// The signals' derivative evaluation and wheel contacts.
     buffers: SignalBuffers,
-    /// The signals compiled (`codegen`), with the buffer of their parameters; dropped after
-    /// [`codegen::GUARD_FAILURES`] evaluations whose guards failed.
-    compiled: Option<(CompiledSignals, Vec<f64>)>,
-    guard_failures: u32,
+    /// The signals compiled (`codegen`).
+    compiled: Option<InRun<CompiledSignals>>,
     interval: f64,
     next_index: u64,
 }
@@ -656,7 +654,7 @@ impl Recorder {
         interval: f64,
         capacity: usize,
         buffers: SignalBuffers,
-        compiled: Option<(CompiledSignals, Vec<f64>)>,
+        compiled: Option<InRun<CompiledSignals>>,
     ) -> Recorder {
         let names = selected.iter().map(|&i| all_names[i].clone()).collect();
         let every_signal =
@@ -666,7 +664,6 @@ impl Recorder {
             scratch: vec![0.0; all_names.len()],
             buffers,
             compiled,
-            guard_failures: 0,
             selected,
             series: TimeSeries::new(names, capacity),
             interval,
@@ -692,17 +689,12 @@ impl Recorder {
         let nb = system.signal_count();
         // The compiled signals where their guards hold (the same values to the bit), else
         // the general ones, which then write every value again.
-        let compiled = self.compiled.as_mut().is_some_and(|(code, p)| {
-            codegen::parameters(t, inputs, p);
-            code.eval(y, p, &mut self.buffers.derivative, &mut self.scratch[..nb])
-        });
+        let (derivative, out) = (&mut self.buffers.derivative, &mut self.scratch[..nb]);
+        let compiled = self
+            .compiled
+            .as_mut()
+            .is_some_and(|c| c.eval(t, inputs, |code, p| code.eval(y, p, derivative, out)));
         if !compiled {
-            if self.compiled.is_some() {
-                self.guard_failures += 1;
-                if self.guard_failures >= codegen::GUARD_FAILURES {
-                    self.compiled = None;
-                }
-            }
             system.signals(t, y, inputs, &mut self.scratch[..nb], &mut self.buffers);
         }
         controllers.signals(&mut self.scratch[nb..]);
@@ -827,18 +819,17 @@ pub fn run_interruptible(
     // traced; before the clock, as the system's assembly is.
     let codegen_clock = Instant::now();
     let held = controllers.inputs();
-    let (compiled, compiled_signals) = match sc.solver.compiled && sc.solver.method.is_fixed_step()
-    {
-        true => (
+    let (compiled, compiled_signals) = if sc.solver.compiled && sc.solver.method.is_fixed_step() {
+        (
             CompiledRhs::new(&system, 0.0, &y0, &held).ok(),
             CompiledSignals::new(&system, 0.0, &y0, &held).ok(),
-        ),
-        false => (None, None),
+        )
+    } else {
+        (None, None)
     };
     let codegen_time_s = codegen_clock.elapsed().as_secs_f64();
-    let parameters = RefCell::new(vec![0.0; codegen::parameter_count(&held)]);
+    let compiled = compiled.map(|c| RefCell::new(InRun::new(c, &held)));
     let compiled_count = Cell::new(0u64);
-    let guard_failures = Cell::new(0u32);
     let capacity = ((sc.stop.time_s / sc.output.interval_s) as usize + 2).min(1 << 24);
     let mut recorder = Recorder::new(
         &names,
@@ -846,7 +837,7 @@ pub fn run_interruptible(
         sc.output.interval_s,
         capacity,
         system.signal_buffers(),
-        compiled_signals.map(|c| (c, parameters.borrow().clone())),
+        compiled_signals.map(|c| InRun::new(c, &held)),
     );
 
     let clock = Instant::now();
@@ -878,7 +869,7 @@ pub fn run_interruptible(
         time_bps: &time_bps,
         inputs: &inputs,
         rhs_count: &rhs_count,
-        compiled: compiled.as_ref().map(|c| (c, &parameters, &guard_failures)),
+        compiled: compiled.as_ref(),
         compiled_count: &compiled_count,
     };
     let mut book = Book {
@@ -1097,19 +1088,15 @@ struct Book<'a> {
     transitions: &'a mut Vec<Transition>,
 }
 
-/// The compiled right-hand side of a loop, its parameters' buffer and its guard failures.
-type CompiledStages<'a> = (&'a CompiledRhs, &'a RefCell<Vec<f64>>, &'a Cell<u32>);
-
 struct Loop<'a> {
     system: &'a System,
     stop_time: f64,
     time_bps: &'a [f64],
     inputs: &'a RefCell<Inputs>,
     rhs_count: &'a Cell<u64>,
-    /// The compiled right-hand side of the fixed-step methods, with its parameters' buffer
-    /// and the count of its evaluations whose guards failed; and the count of the
+    /// The compiled right-hand side of the fixed-step methods, and the count of the
     /// evaluations it did.
-    compiled: Option<CompiledStages<'a>>,
+    compiled: Option<&'a RefCell<InRun<CompiledRhs>>>,
     compiled_count: &'a Cell<u64>,
 }
 

@@ -1347,11 +1347,11 @@ impl System {
         let mut unit_work = y[V] * load_force;
         let mut unit_traction = zero;
         // The throttle and the traction units take time and the throttle limit as values.
-        let u = match self.traction.is_empty() {
-            true => 0.0,
-            false => self
-                .throttle_at(S::from(t), S::from(inputs.throttle_limit))
-                .re(),
+        let u = if self.traction.is_empty() {
+            0.0
+        } else {
+            self.throttle_at(S::from(t), S::from(inputs.throttle_limit))
+                .re()
         };
         for slot in &self.traction {
             let f = self.unit_force(slot, t.re(), y, u, Some(dy));

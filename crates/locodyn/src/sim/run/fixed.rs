@@ -10,7 +10,6 @@
 use std::ops::ControlFlow;
 
 use super::{Book, Failure, Loop, Outcome, Progress, Setup, SolverStats, StopReason};
-use crate::codegen;
 use crate::sim::system::{V, X};
 
 /// A one-step method with fixed steps, driven by [`Loop::drive_fixed`].
@@ -110,21 +109,18 @@ fn hermite(y0: &[f64], f0: &[f64], y1: &[f64], f1: &[f64], h: f64, s: f64, out: 
 
 impl Loop<'_> {
     /// dy = f(t, y) with the held inputs: by the compiled right-hand side where there is
-    /// one and its guards hold (the same derivative to the bit), else by the general one.
-    /// After [`codegen::GUARD_FAILURES`] evaluations whose guards failed the loop keeps to the
-    /// general one, so that a run that has left the traced branches does not pay for both.
+    /// one and its guards hold (the same derivative to the bit), else by the general one
+    /// ([`crate::codegen::InRun`] gives it up after repeated guard failures).
     pub(super) fn eval(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.rhs_count.set(self.rhs_count.get() + 1);
         let inputs = self.inputs.borrow();
-        if let Some((code, parameters, failures)) = self.compiled {
-            if failures.get() < codegen::GUARD_FAILURES {
-                let mut p = parameters.borrow_mut();
-                codegen::parameters(t, &inputs, &mut p);
-                if code.eval(y, &p, dy) {
-                    self.compiled_count.set(self.compiled_count.get() + 1);
-                    return;
-                }
-                failures.set(failures.get() + 1);
+        if let Some(compiled) = self.compiled {
+            if compiled
+                .borrow_mut()
+                .eval(t, &inputs, |code, p| code.eval(y, p, dy))
+            {
+                self.compiled_count.set(self.compiled_count.get() + 1);
+                return;
             }
         }
         self.system.rhs(t, y, &inputs, dy);
